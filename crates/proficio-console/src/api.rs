@@ -15,7 +15,10 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::store::{NewSession, StoredSession, Update};
+use proficio::format::AgentKind;
+use proficio::survey::{Answers, Scores, SurveyRow, score, write_survey_csv};
+
+use crate::store::{NewSession, StoredSession, StoredSurvey, SurveyAdded, Update};
 use crate::{ApiError, AppState, Config, MAX_GENERATIONS, MAX_ROUNDS, authorize, blocking};
 
 /// The API's routes.
@@ -27,6 +30,12 @@ pub fn routes() -> Router<AppState> {
         .route("/api/sessions/{id}/rounds/{n}/times", post(record_times))
         .route("/api/sessions/{id}/export.csv", get(export_session))
         .route("/api/export.csv", get(export_all))
+        .route(
+            "/api/sessions/{id}/survey",
+            get(list_surveys).post(submit_survey_json),
+        )
+        .route("/api/sessions/{id}/survey.csv", get(export_session_surveys))
+        .route("/api/survey.csv", get(export_all_surveys))
         .fallback(|| async { ApiError::new(StatusCode::NOT_FOUND, "no such page") })
 }
 
@@ -451,4 +460,214 @@ pub fn form_authorized(config: &Config, token: Option<&str>) -> Result<(), ApiEr
             "this console needs its token for every write",
         ))
     }
+}
+
+/// The body of `POST /api/sessions/{id}/survey`: one person's answers.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurveyRequest {
+    /// The person (a human agent of the session's problem).
+    pub person: String,
+    /// The eighteen answers in item order, each 1 to 7 (checked by
+    /// [`Answers::new`], whose messages name the item).
+    pub answers: Vec<serde_json::Value>,
+}
+
+/// A stored questionnaire as the API shows it.
+#[derive(Clone, Debug, Serialize)]
+pub struct SurveyView {
+    /// The session.
+    pub session: i64,
+    /// The person.
+    pub person: String,
+    /// The answers, in item order.
+    pub answers: Answers,
+    /// The three scale scores.
+    pub scores: Scores,
+}
+
+impl SurveyView {
+    /// The view of a stored questionnaire (answers the store cannot give
+    /// back whole are a server error, not the client's).
+    pub fn of(stored: &StoredSurvey) -> Result<SurveyView, ApiError> {
+        let answers: Answers = serde_json::from_str(&stored.answers).map_err(|e| {
+            ApiError::new(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                format!(
+                    "stored answers of `{}` in session {} are unreadable: {e}",
+                    stored.person, stored.session
+                ),
+            )
+        })?;
+        Ok(SurveyView {
+            session: stored.session,
+            person: stored.person.clone(),
+            scores: score(&answers),
+            answers,
+        })
+    }
+}
+
+/// The people of a session: its problem's human agents, in file order.
+pub fn people(session: &Session) -> Vec<String> {
+    session
+        .file()
+        .template
+        .agents
+        .iter()
+        .filter(|a| a.kind == AgentKind::Human)
+        .map(|a| a.id.clone())
+        .collect()
+}
+
+/// Checks and stores one person's questionnaire in session `id`: only once
+/// the session is finished, only for its people, once per person. Blocking.
+pub fn submit_survey(
+    state: &AppState,
+    id: i64,
+    request: SurveyRequest,
+) -> Result<SurveyView, ApiError> {
+    let (_, session) = fetch(state, id)?;
+    if !session.is_finished() {
+        return Err(ApiError::new(
+            StatusCode::CONFLICT,
+            format!(
+                "the questionnaire comes after the last round: round {} of {} is open",
+                session.round(),
+                session.rounds()
+            ),
+        ));
+    }
+    let people = people(&session);
+    if !people.contains(&request.person) {
+        return Err(unprocessable(format!(
+            "person: `{}` is not a person of this session (its people: {})",
+            request.person,
+            people.join(", ")
+        )));
+    }
+    let raw = request
+        .answers
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            v.as_i64().ok_or_else(|| {
+                unprocessable(format!(
+                    "answers[{i}] (item {}): {v} is not a whole number from 1 to 7",
+                    i + 1
+                ))
+            })
+        })
+        .collect::<Result<Vec<i64>, _>>()?;
+    let answers = Answers::new(raw).map_err(|e| unprocessable(e.to_string()))?;
+    let json = serde_json::to_string(&answers).expect("answers serialise");
+    match state.store.add_survey(id, &request.person, &json)? {
+        SurveyAdded::Done => Ok(SurveyView {
+            session: id,
+            person: request.person,
+            scores: score(&answers),
+            answers,
+        }),
+        SurveyAdded::Exists => Err(ApiError::new(
+            StatusCode::CONFLICT,
+            format!(
+                "`{}` has already answered the questionnaire of session {id}",
+                request.person
+            ),
+        )),
+        SurveyAdded::NotFound => Err(ApiError::no_session(id)),
+    }
+}
+
+async fn submit_survey_json(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    path: Result<Path<String>, PathRejection>,
+    body: Result<Bytes, BytesRejection>,
+) -> Result<Response, ApiError> {
+    authorize(&state.config, &headers)?;
+    let Path(id) = path.map_err(|e| ApiError::new(StatusCode::NOT_FOUND, e.body_text()))?;
+    let id = session_id(&id)?;
+    let text = body_text(body)?;
+    let value = proficio::parse::parse_value(&text)?;
+    let request: SurveyRequest =
+        serde_json::from_value(value).map_err(|e| unprocessable(format!("the request: {e}")))?;
+    let view = blocking(move || submit_survey(&state, id, request)).await?;
+    Ok((StatusCode::CREATED, axum::Json(view)).into_response())
+}
+
+/// The questionnaires of session `id` (404 when there is no such session).
+/// Blocking.
+pub fn session_surveys(state: &AppState, id: i64) -> Result<Vec<SurveyView>, ApiError> {
+    if state.store.get(id)?.is_none() {
+        return Err(ApiError::no_session(id));
+    }
+    state
+        .store
+        .surveys(Some(id))?
+        .iter()
+        .map(SurveyView::of)
+        .collect()
+}
+
+async fn list_surveys(
+    State(state): State<AppState>,
+    path: Result<Path<String>, PathRejection>,
+) -> Result<Response, ApiError> {
+    let Path(id) = path.map_err(|e| ApiError::new(StatusCode::NOT_FOUND, e.body_text()))?;
+    let id = session_id(&id)?;
+    let views = blocking(move || session_surveys(&state, id)).await?;
+    Ok(axum::Json(views).into_response())
+}
+
+/// The survey export's rows for `surveys`, labelled and with the strategy
+/// of their sessions as in the study export.
+fn survey_rows(
+    sessions: &[StoredSession],
+    surveys: &[StoredSurvey],
+) -> Result<Vec<SurveyRow>, ApiError> {
+    surveys
+        .iter()
+        .map(|stored| {
+            let view = SurveyView::of(stored)?;
+            let session = sessions
+                .iter()
+                .find(|s| s.id == stored.session)
+                .ok_or_else(|| ApiError::no_session(stored.session))?;
+            Ok(SurveyRow {
+                session: study_label(session),
+                strategy: session.strategy.clone(),
+                person: view.person,
+                answers: view.answers,
+            })
+        })
+        .collect()
+}
+
+async fn export_session_surveys(
+    State(state): State<AppState>,
+    path: Result<Path<String>, PathRejection>,
+) -> Result<Response, ApiError> {
+    let Path(id) = path.map_err(|e| ApiError::new(StatusCode::NOT_FOUND, e.body_text()))?;
+    let id = session_id(&id)?;
+    let text = blocking(move || {
+        let stored = state
+            .store
+            .get(id)?
+            .ok_or_else(|| ApiError::no_session(id))?;
+        let surveys = state.store.surveys(Some(id))?;
+        Ok(write_survey_csv(&survey_rows(&[stored], &surveys)?))
+    })
+    .await?;
+    Ok(csv(text, &format!("session-{id}-survey.csv")))
+}
+
+async fn export_all_surveys(State(state): State<AppState>) -> Result<Response, ApiError> {
+    let text = blocking(move || {
+        let sessions = state.store.list()?;
+        let surveys = state.store.surveys(None)?;
+        Ok(write_survey_csv(&survey_rows(&sessions, &surveys)?))
+    })
+    .await?;
+    Ok(csv(text, "survey.csv"))
 }

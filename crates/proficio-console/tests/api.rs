@@ -196,7 +196,18 @@ async fn a_five_round_session_runs_to_the_end_and_exports() {
 
     let (status, spec) = server.get("/api/openapi.json").await;
     assert_eq!(status, StatusCode::OK);
-    assert!(spec["paths"]["/api/sessions/{id}/rounds/{n}/times"].is_object());
+    for path in [
+        "/api/sessions",
+        "/api/sessions/{id}",
+        "/api/sessions/{id}/rounds/{n}/times",
+        "/api/sessions/{id}/export.csv",
+        "/api/export.csv",
+        "/api/sessions/{id}/survey",
+        "/api/sessions/{id}/survey.csv",
+        "/api/survey.csv",
+    ] {
+        assert!(spec["paths"][path].is_object(), "{path} is not described");
+    }
     server.stop().await;
 }
 
@@ -663,5 +674,98 @@ async fn every_session_carries_the_servers_search_time_limit() {
     assert_eq!(session.file().settings.time_limit, Some(0.25));
     assert_eq!(session.file().settings.generations, 3);
     assert_eq!(session.file().name.as_deref(), Some("limited"));
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_questionnaire_is_taken_once_per_person_after_the_last_round() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+    let view = server.create("q", "exploit", 1).await;
+    let id = id_of(&view);
+    let path = format!("/api/sessions/{id}/survey");
+    let answers: Vec<i64> = (0..18).map(|i| i % 7 + 1).collect();
+
+    // Before the last round is recorded the questionnaire is refused.
+    let (status, body) = server
+        .post(&path, &json!({"person": "alex", "answers": answers}))
+        .await;
+    assert_eq!(status, StatusCode::CONFLICT, "{body}");
+    assert!(body["error"].as_str().unwrap().contains("round 1 of 1"));
+    let (status, finished) = record(&server, &view).await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(finished["finished"], true);
+
+    // Bad bodies: each a clear 4xx that names the place, nothing stored.
+    let mut too_high = answers.clone();
+    too_high[12] = 8;
+    let cases = [
+        (
+            json!({"person": "robot", "answers": answers}),
+            "not a person",
+        ),
+        (json!({"person": "alex", "answers": [4, 4]}), "expected 18"),
+        (
+            json!({"person": "alex", "answers": too_high}),
+            "answers[12] (item 13)",
+        ),
+        (
+            json!({"person": "alex", "answers": vec!["4"; 18]}),
+            "answers[0] (item 1)",
+        ),
+        (
+            json!({"person": "alex", "answers": answers, "extra": 1}),
+            "unknown field",
+        ),
+    ];
+    for (body, expected) in cases {
+        let (status, answer) = server.post(&path, &body).await;
+        assert_eq!(
+            status,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "{body} -> {answer}"
+        );
+        let message = answer["error"].as_str().unwrap();
+        assert!(message.contains(expected), "{message}");
+    }
+    let (status, _) = server.post_text(&path, "{\"person\":".into()).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+    let (_, stored) = server.get(&path).await;
+    assert_eq!(stored, json!([]));
+
+    // Answered: 201 with the scale scores; a second answer is refused.
+    let (status, saved) = server
+        .post(&path, &json!({"person": "alex", "answers": answers}))
+        .await;
+    assert_eq!(status, StatusCode::CREATED, "{saved}");
+    let expected =
+        proficio::survey::score(&proficio::survey::Answers::new(answers.clone()).unwrap());
+    assert_eq!(saved["scores"]["trust"].as_f64().unwrap(), expected.trust);
+    assert_eq!(saved["answers"], json!(answers));
+    let (status, again) = server
+        .post(&path, &json!({"person": "alex", "answers": vec![7; 18]}))
+        .await;
+    assert_eq!(status, StatusCode::CONFLICT, "{again}");
+    let (_, stored) = server.get(&path).await;
+    assert_eq!(stored, json!([saved]));
+    let (status, _) = server.get("/api/sessions/99/survey").await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+
+    // The exports: one row per person, scores then raw answers.
+    for url in [
+        format!("/api/sessions/{id}/survey.csv"),
+        "/api/survey.csv".into(),
+    ] {
+        let response = server.client.get(server.url(&url)).send().await.unwrap();
+        assert_eq!(response.status(), StatusCode::OK);
+        let text = response.text().await.unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 2, "{text}");
+        assert!(lines[0].starts_with("session,strategy,person,fluency,trust,difficulty,q1"));
+        let row: Vec<&str> = lines[1].split(',').collect();
+        assert_eq!(&row[..3], ["1 q", "exploit", "alex"]);
+        let trust: f64 = row[4].parse().unwrap();
+        assert!((trust - expected.trust).abs() < 1e-4);
+    }
     server.stop().await;
 }

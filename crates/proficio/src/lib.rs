@@ -56,6 +56,7 @@ pub mod schedule;
 pub mod search;
 pub mod stats;
 pub mod study;
+pub mod survey;
 pub mod timing;
 
 pub use error::InputError;

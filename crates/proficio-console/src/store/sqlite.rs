@@ -1,69 +1,12 @@
-//! Where the console keeps sessions: the narrow [`Store`] interface and its
-//! SQLite backend.
-//!
-//! A store keeps each session as the library's session document
-//! (`Session::to_json`, `FORMAT.md` "Session file") plus a few columns read
-//! from it for listing. It never interprets the document: the library does.
-//! Every method is one transaction. The methods are blocking; the server calls
-//! them off the async threads (`tokio::task::spawn_blocking`), so a backend may
-//! block on its connection (a PostgreSQL backend beside this one would do the
-//! same through its own client, and run the same tests: `tests/api.rs` takes
-//! the store from a function).
+//! The SQLite backend: one file, WAL mode, the schema's version in
+//! `PRAGMA user_version`.
 
 use std::path::Path;
 use std::sync::Mutex;
 
 use rusqlite::{Connection, OptionalExtension, params};
 
-/// A stored session: its id, listing columns and document.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StoredSession {
-    /// The session's id (from 1, never reused).
-    pub id: i64,
-    /// Its name (may be empty).
-    pub name: String,
-    /// Its strategy's name.
-    pub strategy: String,
-    /// Whether the strategy was drawn at random when the session was created.
-    pub drawn: bool,
-    /// The number of rounds.
-    pub rounds: u32,
-    /// How many rounds have their times.
-    pub recorded: u32,
-    /// The session document (the library's JSON).
-    pub document: String,
-}
-
-/// A session to store (its id is given by the store).
-#[derive(Clone, Debug, PartialEq)]
-pub struct NewSession {
-    /// Its name (may be empty).
-    pub name: String,
-    /// Its strategy's name.
-    pub strategy: String,
-    /// Whether the strategy was drawn at random.
-    pub drawn: bool,
-    /// The number of rounds.
-    pub rounds: u32,
-    /// The session document.
-    pub document: String,
-}
-
-/// What a conditional update did.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Update {
-    /// The document was replaced.
-    Done,
-    /// No session has that id.
-    NotFound,
-    /// The stored session had another count of recorded rounds: nothing changed.
-    Conflict,
-}
-
-/// A failure of the store itself (not of the input).
-#[derive(Debug, thiserror::Error)]
-#[error("store: {0}")]
-pub struct StoreError(pub String);
+use super::{NewSession, Store, StoreError, StoredSession, StoredSurvey, SurveyAdded, Update};
 
 impl From<rusqlite::Error> for StoreError {
     fn from(e: rusqlite::Error) -> Self {
@@ -71,30 +14,10 @@ impl From<rusqlite::Error> for StoreError {
     }
 }
 
-/// The console's store: sessions, each changed only as a whole and only when
-/// it is still as the caller read it.
-pub trait Store: Send + Sync + 'static {
-    /// Stores a new session and returns it with its id.
-    fn create(&self, session: NewSession) -> Result<StoredSession, StoreError>;
-    /// Every session, by id (documents included).
-    fn list(&self) -> Result<Vec<StoredSession>, StoreError>;
-    /// One session.
-    fn get(&self, id: i64) -> Result<Option<StoredSession>, StoreError>;
-    /// Replaces session `id`'s document by `document` (with `recorded` rounds
-    /// recorded) only if the stored one has `expected` rounds recorded, in one
-    /// transaction: of two submissions of the same round, one wins.
-    fn update_if_recorded(
-        &self,
-        id: i64,
-        expected: u32,
-        recorded: u32,
-        document: &str,
-    ) -> Result<Update, StoreError>;
-}
-
 /// The schema, one migration per version (`PRAGMA user_version` is the
 /// number applied). Append; never edit a released one.
-const MIGRATIONS: &[&str] = &["CREATE TABLE sessions (
+const MIGRATIONS: &[&str] = &[
+    "CREATE TABLE sessions (
         id INTEGER PRIMARY KEY AUTOINCREMENT,
         name TEXT NOT NULL,
         strategy TEXT NOT NULL,
@@ -104,7 +27,16 @@ const MIGRATIONS: &[&str] = &["CREATE TABLE sessions (
         document TEXT NOT NULL,
         created TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
         updated TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))
-    );"];
+    );",
+    "CREATE TABLE surveys (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        session INTEGER NOT NULL REFERENCES sessions (id),
+        person TEXT NOT NULL,
+        answers TEXT NOT NULL,
+        created TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+        UNIQUE (session, person)
+    );",
+];
 
 /// The schema version this build writes.
 pub const SCHEMA_VERSION: usize = MIGRATIONS.len();
@@ -241,6 +173,51 @@ impl Store for SqliteStore {
         tx.commit()?;
         Ok(outcome)
     }
+
+    fn add_survey(
+        &self,
+        session: i64,
+        person: &str,
+        answers: &str,
+    ) -> Result<SurveyAdded, StoreError> {
+        let mut connection = self.connection();
+        let tx = connection.transaction()?;
+        let exists: Option<i64> = tx
+            .query_row("SELECT id FROM sessions WHERE id = ?1", [session], |r| {
+                r.get(0)
+            })
+            .optional()?;
+        if exists.is_none() {
+            return Ok(SurveyAdded::NotFound);
+        }
+        let added = tx.execute(
+            "INSERT INTO surveys (session, person, answers) VALUES (?1, ?2, ?3)
+             ON CONFLICT (session, person) DO NOTHING",
+            params![session, person, answers],
+        )?;
+        tx.commit()?;
+        Ok(if added == 1 {
+            SurveyAdded::Done
+        } else {
+            SurveyAdded::Exists
+        })
+    }
+
+    fn surveys(&self, session: Option<i64>) -> Result<Vec<StoredSurvey>, StoreError> {
+        let connection = self.connection();
+        let mut statement = connection.prepare_cached(
+            "SELECT session, person, answers FROM surveys
+             WHERE ?1 IS NULL OR session = ?1 ORDER BY session, id",
+        )?;
+        let rows = statement.query_map([session], |row| {
+            Ok(StoredSurvey {
+                session: row.get(0)?,
+                person: row.get(1)?,
+                answers: row.get(2)?,
+            })
+        })?;
+        Ok(rows.collect::<Result<_, _>>()?)
+    }
 }
 
 #[cfg(test)]
@@ -278,6 +255,35 @@ mod tests {
         let got = store.get(1).unwrap().unwrap();
         assert_eq!((got.recorded, got.document.as_str()), (1, "{\"r\":1}"));
         assert!(store.get(2).unwrap().is_none());
+    }
+
+    #[test]
+    fn a_person_answers_once_per_session() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = SqliteStore::open(&dir.path().join("s.db")).unwrap();
+        store.create(new_session("a")).unwrap();
+        store.create(new_session("b")).unwrap();
+        assert_eq!(
+            store.add_survey(1, "ann", "[1]").unwrap(),
+            SurveyAdded::Done
+        );
+        assert_eq!(
+            store.add_survey(1, "ann", "[2]").unwrap(),
+            SurveyAdded::Exists
+        );
+        assert_eq!(
+            store.add_survey(2, "ann", "[3]").unwrap(),
+            SurveyAdded::Done
+        );
+        assert_eq!(
+            store.add_survey(9, "ann", "[4]").unwrap(),
+            SurveyAdded::NotFound
+        );
+        let all = store.surveys(None).unwrap();
+        let answers: Vec<&str> = all.iter().map(|s| s.answers.as_str()).collect();
+        assert_eq!(answers, ["[1]", "[3]"]);
+        assert_eq!(store.surveys(Some(2)).unwrap().len(), 1);
+        assert!(store.surveys(Some(9)).unwrap().is_empty());
     }
 
     #[test]
