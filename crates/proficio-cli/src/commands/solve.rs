@@ -1,17 +1,16 @@
 //! `proficio solve`.
 
 use std::io::Write;
-use std::time::Duration;
 
 use comfy_table::Cell;
 use indicatif::{ProgressBar, ProgressStyle};
 use proficio::evaluation::{EvaluateOptions, deadlines_at_risk, evaluate};
 use proficio::format::ScheduleFile;
 use proficio::risk::RiskAllocation;
-use proficio::search::evolution::{Evolution, Limits, SearchProblem, Stop, run as search};
-use proficio::search::greedy::earliest_deadline_first;
+use proficio::search::evolution::Stop;
 use proficio::search::objective::{MakespanMode, Objective};
-use proficio::{Deadline, JobId, Method, Plan, Problem, Schedule};
+use proficio::search::solve::{SolveConfig, Start, solve, start_from};
+use proficio::{Deadline, Method, Plan, Problem, Schedule};
 
 use crate::args::{AllocationArg, MakespanArg, SolveArgs};
 use crate::commands::print_json;
@@ -19,93 +18,52 @@ use crate::failure::Failure;
 use crate::input::{check_stdin_once, in_file, load_problem, read_text};
 use crate::render::{deadline_text, num, table};
 
-fn check(args: &SolveArgs) -> Result<(), Failure> {
-    if !(args.lambda.is_finite() && args.lambda >= 0.0) {
-        return Err(Failure::Usage(format!(
-            "--lambda must be a finite number >= 0, found {}",
-            args.lambda
-        )));
-    }
-    if !(args.time_limit.is_finite() && args.time_limit > 0.0) {
-        return Err(Failure::Usage(format!(
-            "--time-limit must be a positive number of seconds, found {}",
-            args.time_limit
-        )));
-    }
-    if args.population == 0 {
-        return Err(Failure::Usage("--population must be at least 1".into()));
-    }
-    if !args.pin.is_empty() && args.start.is_none() {
-        return Err(Failure::Usage(
-            "--pin needs --start: pinned jobs keep their place in the start schedule".into(),
-        ));
-    }
-    Ok(())
-}
-
-/// The start schedule and the pinned jobs. Pinning a job pins every job before
-/// it in its agent's list too (what is done comes before what is started).
-fn start(args: &SolveArgs, problem: &Problem) -> Result<(Schedule, Vec<JobId>), Failure> {
-    let Some(file) = &args.start else {
-        return Ok((earliest_deadline_first(problem), Vec::new()));
-    };
-    let parsed: ScheduleFile =
-        proficio::parse::from_text(&read_text(file)?).map_err(in_file(file))?;
-    let schedule = Schedule::from_file(problem, &parsed).map_err(in_file(file))?;
-    let mut pinned = vec![false; problem.jobs().len()];
-    let names = parsed
-        .pinned
-        .iter()
-        .map(|n| (n, "pinned in the schedule"))
-        .chain(args.pin.iter().map(|n| (n, "--pin")));
-    for (name, origin) in names {
-        let job = problem.job_by_name(name).ok_or_else(|| {
-            Failure::Usage(format!(
-                "{origin}: unknown job `{name}` (not in the problem)"
-            ))
-        })?;
-        let agent = schedule.agent_of(job);
-        for &earlier in &schedule.jobs_of(agent)[..=schedule.position_of(job)] {
-            pinned[earlier.index()] = true;
+/// The start schedule (read and checked against the problem) and its pins.
+fn start(args: &SolveArgs, problem: &Problem) -> Result<Start, Failure> {
+    let file = match &args.start {
+        None => None,
+        Some(path) => {
+            let parsed: ScheduleFile =
+                proficio::parse::from_text(&read_text(path)?).map_err(in_file(path))?;
+            let schedule = Schedule::from_file(problem, &parsed).map_err(in_file(path))?;
+            Some((parsed, schedule))
         }
-    }
-    let pinned = (0..pinned.len())
-        .filter(|&j| pinned[j])
-        .map(JobId::from_index)
-        .collect();
-    Ok((schedule, pinned))
+    };
+    start_from(
+        problem,
+        file.as_ref().map(|(f, s)| (f, s.clone())),
+        &args.pin,
+    )
+    .map_err(|e| Failure::Usage(e.to_string()))
 }
 
 /// Runs the search and prints the schedule, with a summary on stderr.
 pub fn run(args: &SolveArgs) -> Result<(), Failure> {
-    check(args)?;
-    let mut files = vec![args.problem.as_str()];
-    files.extend(args.start.as_deref());
-    check_stdin_once(&files)?;
-    let problem = load_problem(&args.problem)?;
-    let (start, pinned) = start(args, &problem)?;
     let allocation = match args.risk_allocation {
         AllocationArg::Uniform => RiskAllocation::Uniform,
         AllocationArg::Optimized => RiskAllocation::Optimized,
     };
-    let objective = Objective {
-        lambda: args.lambda,
-        makespan: match args.makespan {
-            MakespanArg::Bound => MakespanMode::Bound,
-            MakespanArg::Mean => MakespanMode::Mean,
+    let config = SolveConfig {
+        objective: Objective {
+            lambda: args.lambda,
+            makespan: match args.makespan {
+                MakespanArg::Bound => MakespanMode::Bound,
+                MakespanArg::Mean => MakespanMode::Mean,
+            },
+            allocation,
+            ..Objective::default()
         },
-        allocation,
-        ..Objective::default()
-    };
-    let search_problem = SearchProblem {
-        problem: &problem,
-        objective,
-        pinned: pinned.clone(),
-    };
-    let limits = Limits {
+        population: args.population,
         generations: args.generations,
-        time: Some(Duration::from_secs_f64(args.time_limit)),
+        time_limit: args.time_limit,
+        seed: args.seed,
     };
+    config.check().map_err(|e| Failure::Usage(e.to_string()))?;
+    let mut files = vec![args.problem.as_str()];
+    files.extend(args.start.as_deref());
+    check_stdin_once(&files)?;
+    let problem = load_problem(&args.problem)?;
+    let start = start(args, &problem)?;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -113,41 +71,25 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
             ProgressStyle::with_template("{spinner} {elapsed} {msg}").expect("a valid template"),
         )
     };
-    let mut method = Evolution {
-        population: args.population,
-        offspring: 2 * args.population,
-        ..Evolution::default()
-    };
-    let result = search(
-        &mut method,
-        &search_problem,
-        start,
-        args.seed,
-        limits,
-        &mut |p| {
-            bar.set_message(format!(
-                "generation {}: z = {:.1} ({}), {} schedules scored",
-                p.generation,
-                p.best.z,
-                if p.best.robust {
-                    "robust"
-                } else {
-                    "not robust"
-                },
-                p.evaluations
-            ));
-            bar.tick();
-        },
-    );
+    let solution = solve(&problem, &config, start, &mut |p| {
+        bar.set_message(format!(
+            "generation {}: z = {:.1} ({}), {} schedules scored",
+            p.generation,
+            p.best.z,
+            if p.best.robust {
+                "robust"
+            } else {
+                "not robust"
+            },
+            p.evaluations
+        ));
+        bar.tick();
+    })
+    .map_err(|e| Failure::Usage(e.to_string()))?;
     bar.finish_and_clear();
-
+    let result = &solution.result;
     let best = &result.best;
-    let mut file = best.schedule.to_file(&problem);
-    file.pinned = pinned
-        .iter()
-        .map(|&j| problem.job(j).name.clone())
-        .collect();
-    print_json(&file)?;
+    print_json(&solution.file)?;
 
     // The summary, from a full (refined) bound evaluation of the best schedule.
     let plan = Plan::new(&problem, &best.schedule);

@@ -5,6 +5,8 @@
 //!   any search and the schedule used by the evaluation experiments.
 //! - [`evolution`]: the evolutionary search, with the method/state/executor
 //!   split that lets another method sit beside it.
+//! - [`solve`]: the search as the front ends run it (start, pins, options,
+//!   the schedule file out).
 //! - [`exact`]: exact optima of deterministic problems (exhaustive enumeration
 //!   for tiny instances, a MILP through good_lp and microlp), the baseline.
 
@@ -12,3 +14,4 @@ pub mod evolution;
 pub mod exact;
 pub mod greedy;
 pub mod objective;
+pub mod solve;

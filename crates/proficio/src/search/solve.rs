@@ -1,0 +1,294 @@
+//! `solve` as every front end runs it: the start schedule and its pinned
+//! jobs, the options checked, the evolutionary search, and the schedule file
+//! that comes out. The command line and the Python package both call
+//! [`solve`], so the same problem, options and seed give the same schedule
+//! from either.
+
+use std::time::Duration;
+
+use crate::format::ScheduleFile;
+use crate::ids::JobId;
+use crate::model::Problem;
+use crate::schedule::Schedule;
+use crate::search::evolution::{Evolution, Limits, Progress, SearchProblem, SearchResult, run};
+use crate::search::greedy::earliest_deadline_first;
+use crate::search::objective::Objective;
+
+/// What [`solve`] is asked to do.
+#[derive(Clone, Debug)]
+pub struct SolveConfig {
+    /// The objective (lambda, the makespan term, the risk allocation).
+    pub objective: Objective,
+    /// Candidates kept per generation (offspring: twice as many).
+    pub population: usize,
+    /// Stop after this many generations (with a seed, the result is then
+    /// the same on every machine).
+    pub generations: Option<usize>,
+    /// Stop after this many seconds.
+    pub time_limit: f64,
+    /// Seed of the search.
+    pub seed: u64,
+}
+
+impl Default for SolveConfig {
+    fn default() -> Self {
+        SolveConfig {
+            objective: Objective::default(),
+            population: 24,
+            generations: None,
+            time_limit: 10.0,
+            seed: 0,
+        }
+    }
+}
+
+/// Why [`solve`] cannot run: an option out of range or a pinned job the
+/// problem does not have. The messages name the option as the command line
+/// spells it; front ends with other spellings map [`SolveError::option`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum SolveError {
+    /// An option is out of range.
+    #[error("--{option} {message}")]
+    Option {
+        /// The option's name (`lambda`, `time-limit`, `population`, `pin`).
+        option: &'static str,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A pinned job is not in the problem.
+    #[error("{origin}: unknown job `{name}` (not in the problem)")]
+    UnknownPin {
+        /// Where the pin came from: `--pin` or `pinned in the schedule`.
+        origin: &'static str,
+        /// The job's name as given.
+        name: String,
+    },
+}
+
+impl SolveError {
+    /// The option an [`SolveError::Option`] is about.
+    pub fn option(&self) -> Option<&'static str> {
+        match self {
+            SolveError::Option { option, .. } => Some(option),
+            SolveError::UnknownPin { .. } => None,
+        }
+    }
+}
+
+impl SolveConfig {
+    /// Checks the options' ranges.
+    pub fn check(&self) -> Result<(), SolveError> {
+        let lambda = self.objective.lambda;
+        if !(lambda.is_finite() && lambda >= 0.0) {
+            return Err(SolveError::Option {
+                option: "lambda",
+                message: format!("must be a finite number >= 0, found {lambda}"),
+            });
+        }
+        if !(self.time_limit.is_finite() && self.time_limit > 0.0) {
+            return Err(SolveError::Option {
+                option: "time-limit",
+                message: format!(
+                    "must be a positive number of seconds, found {}",
+                    self.time_limit
+                ),
+            });
+        }
+        if self.population == 0 {
+            return Err(SolveError::Option {
+                option: "population",
+                message: "must be at least 1".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Where the search starts: a schedule and the jobs it must keep in place.
+#[derive(Clone, Debug)]
+pub struct Start {
+    /// The start schedule.
+    pub schedule: Schedule,
+    /// Jobs that keep their agent and their place at the head of its list.
+    pub pinned: Vec<JobId>,
+}
+
+/// The start of a search: the earliest-deadline-first schedule, or `start`
+/// (already checked against the problem) with its own `pinned` jobs and those
+/// of `pin`. Pinning a job pins every job before it in its agent's list too,
+/// because what is done comes before what is started.
+pub fn start_from(
+    problem: &Problem,
+    start: Option<(&ScheduleFile, Schedule)>,
+    pin: &[String],
+) -> Result<Start, SolveError> {
+    let Some((file, schedule)) = start else {
+        if !pin.is_empty() {
+            return Err(SolveError::Option {
+                option: "pin",
+                message: "needs --start: pinned jobs keep their place in the start schedule".into(),
+            });
+        }
+        return Ok(Start {
+            schedule: earliest_deadline_first(problem),
+            pinned: Vec::new(),
+        });
+    };
+    let mut pinned = vec![false; problem.jobs().len()];
+    let names = file
+        .pinned
+        .iter()
+        .map(|n| (n, "pinned in the schedule"))
+        .chain(pin.iter().map(|n| (n, "--pin")));
+    for (name, origin) in names {
+        let job = problem
+            .job_by_name(name)
+            .ok_or_else(|| SolveError::UnknownPin {
+                origin,
+                name: name.clone(),
+            })?;
+        let agent = schedule.agent_of(job);
+        for &earlier in &schedule.jobs_of(agent)[..=schedule.position_of(job)] {
+            pinned[earlier.index()] = true;
+        }
+    }
+    let pinned = (0..pinned.len())
+        .filter(|&j| pinned[j])
+        .map(JobId::from_index)
+        .collect();
+    Ok(Start { schedule, pinned })
+}
+
+/// What [`solve`] found.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// The search's result (the best candidate, its score, counts, time).
+    pub result: SearchResult,
+    /// The best schedule as a file, its pinned jobs listed.
+    pub file: ScheduleFile,
+}
+
+/// Runs the evolutionary search from `start` within the limits of `config`,
+/// reporting each generation to `observe`.
+pub fn solve(
+    problem: &Problem,
+    config: &SolveConfig,
+    start: Start,
+    observe: &mut dyn FnMut(&Progress),
+) -> Result<Solution, SolveError> {
+    config.check()?;
+    let search_problem = SearchProblem {
+        problem,
+        objective: config.objective.clone(),
+        pinned: start.pinned.clone(),
+    };
+    let limits = Limits {
+        generations: config.generations,
+        time: Some(Duration::from_secs_f64(config.time_limit)),
+    };
+    let mut method = Evolution {
+        population: config.population,
+        offspring: 2 * config.population,
+        ..Evolution::default()
+    };
+    let result = run(
+        &mut method,
+        &search_problem,
+        start.schedule,
+        config.seed,
+        limits,
+        observe,
+    );
+    let mut file = result.best.schedule.to_file(problem);
+    file.pinned = start
+        .pinned
+        .iter()
+        .map(|&j| problem.job(j).name.clone())
+        .collect();
+    Ok(Solution { result, file })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{GeneratorConfig, generate};
+
+    fn problem() -> Problem {
+        let config = GeneratorConfig {
+            jobs: 12,
+            agents: 3,
+            ..GeneratorConfig::default()
+        };
+        Problem::from_file(generate(&config, 3).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn options_out_of_range_are_named() {
+        let mut config = SolveConfig::default();
+        config.objective.lambda = -1.0;
+        let error = config.check().unwrap_err();
+        assert_eq!(error.option(), Some("lambda"));
+        assert!(error.to_string().starts_with("--lambda must be"));
+        let config = SolveConfig {
+            time_limit: 0.0,
+            ..SolveConfig::default()
+        };
+        assert_eq!(config.check().unwrap_err().option(), Some("time-limit"));
+        let config = SolveConfig {
+            population: 0,
+            ..SolveConfig::default()
+        };
+        assert_eq!(config.check().unwrap_err().option(), Some("population"));
+    }
+
+    #[test]
+    fn pins_need_a_start_and_known_jobs_and_pin_what_comes_before() {
+        let problem = problem();
+        let error = start_from(&problem, None, &["x".into()]).unwrap_err();
+        assert_eq!(error.option(), Some("pin"));
+        let schedule = earliest_deadline_first(&problem);
+        let file = schedule.to_file(&problem);
+        let error =
+            start_from(&problem, Some((&file, schedule.clone())), &["nope".into()]).unwrap_err();
+        assert_eq!(
+            error.to_string(),
+            "--pin: unknown job `nope` (not in the problem)"
+        );
+        // Pinning the second job of an agent pins the first too.
+        let agent = (0..problem.agents().len())
+            .map(crate::ids::AgentId::from_index)
+            .find(|&a| schedule.jobs_of(a).len() >= 2)
+            .expect("an agent with two jobs");
+        let second = schedule.jobs_of(agent)[1];
+        let name = problem.job(second).name.clone();
+        let start = start_from(&problem, Some((&file, schedule.clone())), &[name]).unwrap();
+        assert_eq!(start.pinned.len(), 2);
+        assert!(start.pinned.contains(&schedule.jobs_of(agent)[0]));
+    }
+
+    #[test]
+    fn the_same_seed_and_generations_give_the_same_schedule_with_its_pins() {
+        let problem = problem();
+        let config = SolveConfig {
+            generations: Some(5),
+            seed: 9,
+            ..SolveConfig::default()
+        };
+        let schedule = earliest_deadline_first(&problem);
+        let file = schedule.to_file(&problem);
+        let first = problem.job(schedule.jobs_of(crate::ids::AgentId::from_index(0))[0]);
+        let start = || {
+            start_from(
+                &problem,
+                Some((&file, schedule.clone())),
+                std::slice::from_ref(&first.name),
+            )
+            .unwrap()
+        };
+        let a = solve(&problem, &config, start(), &mut |_| {}).unwrap();
+        let b = solve(&problem, &config, start(), &mut |_| {}).unwrap();
+        assert_eq!(a.file, b.file);
+        assert_eq!(a.result.generations, 5);
+        assert_eq!(a.file.pinned, vec![first.name.clone()]);
+    }
+}
