@@ -179,7 +179,7 @@ pub fn solve(
     config.check()?;
     let search_problem = SearchProblem {
         problem,
-        objective: config.objective.clone(),
+        objective: config.objective,
         pinned: start.pinned.clone(),
     };
     let limits = Limits {
