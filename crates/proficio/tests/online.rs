@@ -519,3 +519,76 @@ fn replanning_keeps_what_started_and_moves_the_rest() {
     session.record(1, &times).unwrap();
     assert_eq!(session.round(), 2);
 }
+
+#[test]
+fn a_custom_strategy_choosing_the_papers_weight_plans_as_explore_exploit() {
+    use proficio::online::RoundChoice;
+    let template = lego();
+    let mut team = Team::draw(&template, &TeamConfig::default(), 4).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let mut paper = Session::new(template.clone(), config(Strategy::ExploreExploit, 3, 9)).unwrap();
+    let mut custom = Session::new(template, config(Strategy::Custom, 3, 9)).unwrap();
+    // Round 1 of every strategy exploits; a custom session plans it so too.
+    assert_eq!(paper.history()[0], custom.history()[0]);
+    for round in 1..=3 {
+        if round > 1 {
+            custom.choose(RoundChoice::Lambda(50.0)).unwrap();
+            assert_eq!(
+                custom.current().unwrap(),
+                paper.current().unwrap(),
+                "round {round}"
+            );
+        }
+        let schedule = paper.schedule_of(round).unwrap();
+        let times = team
+            .perform(paper.problem(), &schedule, &mut rng)
+            .observations;
+        paper.record(round, &times).unwrap();
+        custom.record(round, &times).unwrap();
+    }
+    assert!(custom.choose(RoundChoice::Lambda(0.0)).is_err());
+    let text = custom.to_json();
+    assert!(text.contains("\"strategy\": \"custom\""));
+    same(
+        &Session::from_json(&text).unwrap().to_json(),
+        &text,
+        "custom read back",
+    );
+}
+
+#[test]
+fn a_chosen_schedule_is_checked_and_a_bad_one_changes_nothing() {
+    use proficio::online::RoundChoice;
+    let mut session = Session::new(lego(), config(Strategy::Custom, 2, 1)).unwrap();
+    let before = session.to_json();
+    // A schedule that leaves a job out is refused with its place.
+    let mut bad = session.current().unwrap().schedule.clone();
+    let (_, jobs) = bad
+        .agents
+        .0
+        .iter_mut()
+        .find(|(_, jobs)| !jobs.is_empty())
+        .unwrap();
+    let dropped = jobs.pop().unwrap();
+    let error = session.choose(RoundChoice::Schedule(bad)).unwrap_err();
+    assert!(error.to_string().starts_with("schedule"), "{error}");
+    assert!(error.to_string().contains(&dropped), "{error}");
+    assert!(session.choose(RoundChoice::Lambda(-1.0)).is_err());
+    assert!(session.choose(RoundChoice::Lambda(f64::NAN)).is_err());
+    assert_eq!(session.to_json(), before);
+    // The earliest-deadline-first schedule is valid; it is run and announced
+    // as exploring exactly when it moves a job to another agent.
+    let problem = session.problem().clone();
+    let start = earliest_deadline_first(&problem);
+    let planned = session.schedule_of(1).unwrap();
+    let moves = (0..problem.jobs().len())
+        .map(proficio::JobId::from_index)
+        .any(|j| start.agent_of(j) != planned.agent_of(j));
+    session
+        .choose(RoundChoice::Schedule(start.to_file(&problem)))
+        .unwrap();
+    let open = session.current().unwrap();
+    assert_eq!(open.schedule, start.to_file(&problem));
+    assert_eq!(open.explore, moves);
+    assert_eq!(open.round, 1);
+}

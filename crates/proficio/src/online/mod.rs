@@ -18,7 +18,7 @@ pub mod simulate;
 pub mod strategy;
 pub mod team;
 
-pub use session::{RoundEntry, Session, SessionConfig, SessionFile, Settings};
+pub use session::{RoundChoice, RoundEntry, Session, SessionConfig, SessionFile, Settings};
 pub use simulate::{SimulationConfig, Trace, simulate};
 pub use strategy::Strategy;
 pub use team::{Team, TeamConfig};

@@ -351,11 +351,11 @@ impl Session {
                 found: file.version.to_string(),
             });
         }
-        let strategy = Strategy::from_name(&file.strategy).ok_or_else(|| {
+        let strategy = Strategy::from_document_name(&file.strategy).ok_or_else(|| {
             invalid(
                 "strategy",
                 format!(
-                    "unknown strategy `{}` (expected one of {})",
+                    "unknown strategy `{}` (expected one of {}, custom)",
                     file.strategy,
                     Strategy::ALL.map(Strategy::as_str).join(", ")
                 ),
@@ -629,6 +629,72 @@ impl Session {
             let planned = self.plan_round(open + 1);
             self.file.history.push(planned);
         }
+        Ok(())
+    }
+
+    /// Replaces the open round's plan by a front end's choice, before any of
+    /// its times are recorded: a diversity weight in the paper's units (the
+    /// session scales it as it scales the paper strategies' 50, and searches
+    /// with it), or a whole schedule, which is checked against the round like
+    /// a schedule file. The round is then announced as exploring when the
+    /// weight is positive, or when the schedule gives some job to another
+    /// agent than the plan it replaces, which for a [`Strategy::Custom`]
+    /// session is the exploiting one. A round that was re-planned while it
+    /// ran cannot be replaced. On an error the session is unchanged.
+    pub fn choose(&mut self, choice: RoundChoice) -> Result<(), InputError> {
+        let Some(open) = self.current() else {
+            return Err(invalid(
+                "round",
+                "the session is finished: no round to choose",
+            ));
+        };
+        if open.replans > 0 {
+            return Err(invalid(
+                "round",
+                format!(
+                    "round {} was re-planned while it ran: its schedule cannot be replaced",
+                    open.round
+                ),
+            ));
+        }
+        let round = open.round;
+        let planned = Schedule::from_file(&self.problem, &open.schedule)?;
+        let (schedule, explore, lambda) = match choice {
+            RoundChoice::Lambda(paper_lambda) => {
+                if !(paper_lambda.is_finite() && paper_lambda >= 0.0) {
+                    return Err(InputError::OutOfRange {
+                        place: "lambda".into(),
+                        value: paper_lambda,
+                        expected: "a finite number >= 0".into(),
+                    });
+                }
+                let lambda = paper_lambda * self.file.lambda_scale;
+                let seed = round_seed(self.file.seed, round, SEARCH_SEED);
+                let schedule = search(&self.problem, lambda, &self.file.settings, seed);
+                (schedule, lambda > 0.0, lambda)
+            }
+            RoundChoice::Schedule(file) => {
+                let schedule =
+                    Schedule::from_file(&self.problem, &file).map_err(|e| nest("schedule", e))?;
+                let explore = (0..self.problem.jobs().len())
+                    .map(JobId::from_index)
+                    .any(|j| schedule.agent_of(j) != planned.agent_of(j));
+                (schedule, explore, 0.0)
+            }
+        };
+        let entry = RoundEntry {
+            round,
+            explore,
+            lambda,
+            announcement: super::strategy::announcement(round, explore).into(),
+            schedule: schedule.to_file(&self.problem),
+            expected: expected(&self.problem, &schedule),
+            replans: 0,
+            planned: None,
+            times: None,
+            makespan: None,
+        };
+        *self.file.history.last_mut().expect("a session has a round") = entry;
         Ok(())
     }
 
@@ -968,6 +1034,16 @@ fn expected(problem: &Problem, schedule: &Schedule) -> Expected {
         robust: evaluation.robust,
         at_risk: deadlines_at_risk(problem, &plan, &evaluation, &options.bound),
     }
+}
+
+/// A front end's plan for the open round ([`Session::choose`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum RoundChoice {
+    /// Search with this diversity weight, in the paper's units (50 is the
+    /// paper's explore-exploit weight).
+    Lambda(f64),
+    /// Run this schedule.
+    Schedule(ScheduleFile),
 }
 
 /// Each job's recorded time, indexed by job.

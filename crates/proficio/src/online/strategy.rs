@@ -71,6 +71,12 @@ pub enum Strategy {
     Annealed,
     /// Posterior sampling over the remaining rounds; the last round exploits.
     Thompson,
+    /// A front end's own strategy: each round is planned as by [`Strategy::Exploit`]
+    /// until the front end chooses otherwise with
+    /// [`Session::choose`](super::Session::choose). Not in [`Strategy::ALL`]
+    /// (nothing can draw it or run it alone), and its name `custom` is read
+    /// back only from session documents.
+    Custom,
 }
 
 /// What a strategy does in one round.
@@ -109,12 +115,23 @@ impl Strategy {
             Strategy::ExploreExploit => "explore-exploit",
             Strategy::Annealed => "annealed",
             Strategy::Thompson => "thompson",
+            Strategy::Custom => "custom",
         }
     }
 
     /// The strategy of a name, if any.
     pub fn from_name(name: &str) -> Option<Strategy> {
         Strategy::ALL.into_iter().find(|s| s.as_str() == name)
+    }
+
+    /// The strategy of a name in a session document: one of [`Strategy::ALL`]
+    /// or `custom`.
+    pub fn from_document_name(name: &str) -> Option<Strategy> {
+        if name == Strategy::Custom.as_str() {
+            Some(Strategy::Custom)
+        } else {
+            Strategy::from_name(name)
+        }
     }
 
     /// What the strategy does in `round` (from 1) of `rounds`.
@@ -128,7 +145,7 @@ impl Strategy {
             temperature: 0.0,
         };
         match self {
-            Strategy::Exploit => RoundMode::EXPLOIT,
+            Strategy::Exploit | Strategy::Custom => RoundMode::EXPLOIT,
             Strategy::ExploreExploit => explore,
             Strategy::Annealed if round <= rounds.div_ceil(2) => explore,
             Strategy::Annealed => RoundMode::EXPLOIT,
@@ -172,7 +189,13 @@ mod tests {
     fn names_round_trip() {
         for s in Strategy::ALL {
             assert_eq!(Strategy::from_name(s.as_str()), Some(s));
+            assert_eq!(Strategy::from_document_name(s.as_str()), Some(s));
         }
+        assert_eq!(Strategy::from_name("custom"), None);
+        assert_eq!(
+            Strategy::from_document_name("custom"),
+            Some(Strategy::Custom)
+        );
         assert_eq!(Strategy::from_name("random"), None);
     }
 
