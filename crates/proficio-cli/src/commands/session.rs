@@ -74,29 +74,7 @@ pub fn config(options: &SessionOptions, name: Option<String>) -> Result<SessionC
 
 /// The person effect of `--person-effect`.
 fn person_effect(text: &str) -> Result<PersonEffect, Failure> {
-    match text.trim() {
-        "generator" => return Ok(PersonEffect::generator_default()),
-        "none" => return Ok(PersonEffect::NONE),
-        _ => {}
-    }
-    let shares: Vec<f64> = text
-        .split(',')
-        .map(|x| x.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| {
-            Failure::Usage(format!(
-                "--person-effect must be `generator`, `none` or three shares C,K,BETA, found `{text}`"
-            ))
-        })?;
-    let max = proficio::learning::person::MAX_SHARE;
-    match shares[..] {
-        [c, k, beta] if [c, k, beta].iter().all(|x| (0.0..=max).contains(x)) => Ok(PersonEffect {
-            share: [c, k, beta],
-        }),
-        _ => Err(Failure::Usage(format!(
-            "--person-effect needs three shares in [0, {max}], found `{text}`"
-        ))),
-    }
+    PersonEffect::from_text(text).map_err(|e| Failure::Usage(format!("--person-effect {e}")))
 }
 
 /// Reads a round template.

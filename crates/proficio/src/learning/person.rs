@@ -280,6 +280,34 @@ impl PersonEffect {
     /// No sharing: every task is learned on its own, today's behaviour exactly.
     pub const NONE: PersonEffect = PersonEffect { share: [0.0; 3] };
 
+    /// A person effect as front ends spell it: `generator` (the generator's
+    /// shares), `none`, or three shares `C,K,BETA` in `[0, MAX_SHARE]`. The
+    /// error says what was expected.
+    pub fn from_text(text: &str) -> Result<PersonEffect, String> {
+        match text.trim() {
+            "generator" => return Ok(PersonEffect::generator_default()),
+            "none" => return Ok(PersonEffect::NONE),
+            _ => {}
+        }
+        let shares: Vec<f64> = text
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| {
+                format!("must be `generator`, `none` or three shares C,K,BETA, found `{text}`")
+            })?;
+        match shares[..] {
+            [c, k, beta] if [c, k, beta].iter().all(|x| (0.0..=MAX_SHARE).contains(x)) => {
+                Ok(PersonEffect {
+                    share: [c, k, beta],
+                })
+            }
+            _ => Err(format!(
+                "needs three shares in [0, {MAX_SHARE}], found `{text}`"
+            )),
+        }
+    }
+
     /// The generator's own shares ([`crate::generate`]): a human's parameter at
     /// a task is the task's component times `1 + agent + pair`, with agent
     /// components of sd 0.15, 0.20, 0.20 (for `c`, `k`, `beta`) shared by all
@@ -479,6 +507,30 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
     use rand_distr::{Distribution, StandardNormal};
+
+    #[test]
+    fn person_effects_are_read_from_their_spellings() {
+        assert_eq!(PersonEffect::from_text("none"), Ok(PersonEffect::NONE));
+        assert_eq!(
+            PersonEffect::from_text(" generator "),
+            Ok(PersonEffect::generator_default())
+        );
+        assert_eq!(
+            PersonEffect::from_text("0.1, 0.2,0.3").unwrap().share,
+            [0.1, 0.2, 0.3]
+        );
+        assert!(
+            PersonEffect::from_text("0.1,0.2")
+                .unwrap_err()
+                .contains("three shares")
+        );
+        assert!(PersonEffect::from_text("0.1,0.2,0.99").is_err());
+        assert!(
+            PersonEffect::from_text("lots")
+                .unwrap_err()
+                .contains("`lots`")
+        );
+    }
 
     fn prior(c: f64, k: f64, beta: f64) -> PopulationPrior {
         PopulationPrior {
