@@ -11,6 +11,8 @@ use std::fmt;
 use serde::de::{MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+use crate::error::InputError;
+
 /// The only file-format version this build reads and writes.
 pub const FORMAT_VERSION: u32 = 1;
 
@@ -62,6 +64,126 @@ pub struct ProblemFile {
     /// Absolute and relative deadlines.
     #[serde(default)]
     pub deadlines: Vec<DeadlineEntry>,
+}
+
+/// The longest agent id [`ProblemFile::rename_agents`] gives, characters.
+pub const MAX_AGENT_NAME: usize = 60;
+
+/// Why `name` cannot be an agent's new id: empty, blank at either end, longer
+/// than [`MAX_AGENT_NAME`] characters, or holding a control character.
+pub fn check_agent_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("a name must not be empty".into());
+    }
+    if name.trim() != name {
+        return Err(format!("`{name}` starts or ends with a space"));
+    }
+    if name.chars().count() > MAX_AGENT_NAME {
+        return Err(format!("a name has at most {MAX_AGENT_NAME} characters"));
+    }
+    if name.chars().any(char::is_control) {
+        return Err("a name must not hold control characters (line breaks, tabs)".into());
+    }
+    Ok(())
+}
+
+impl ProblemFile {
+    /// The ids of the people (human agents), in file order.
+    pub fn people(&self) -> Vec<&str> {
+        self.agents
+            .iter()
+            .filter(|a| a.kind == AgentKind::Human)
+            .map(|a| a.id.as_str())
+            .collect()
+    }
+
+    /// The problem with agents renamed: each `(old, new)` pair gives agent
+    /// `old` the id `new`, in the agent list and in every skill (the only
+    /// places a problem names an agent; jobs, precedences and deadlines name
+    /// jobs). The renames apply at once, so two agents can swap names. Each
+    /// new name must pass [`check_agent_name`] and the agents' ids must stay
+    /// unique; errors name the rename (`renames[i]`).
+    pub fn rename_agents(&self, renames: &[(String, String)]) -> Result<ProblemFile, InputError> {
+        let invalid = |i: usize, message: String| InputError::Invalid {
+            place: format!("renames[{i}]"),
+            message,
+        };
+        for (i, (old, new)) in renames.iter().enumerate() {
+            if !self.agents.iter().any(|a| a.id == *old) {
+                return Err(InputError::UnknownReference {
+                    place: format!("renames[{i}]"),
+                    what: "agent",
+                    name: old.clone(),
+                });
+            }
+            if let Some(first) = renames[..i].iter().position(|(o, _)| o == old) {
+                return Err(invalid(
+                    i,
+                    format!("agent `{old}` is renamed twice (also at renames[{first}])"),
+                ));
+            }
+            check_agent_name(new).map_err(|message| invalid(i, message))?;
+        }
+        let rename = |id: &str| -> String {
+            renames
+                .iter()
+                .find(|(old, _)| old == id)
+                .map_or_else(|| id.to_string(), |(_, new)| new.clone())
+        };
+        let mut file = self.clone();
+        for agent in &mut file.agents {
+            agent.id = rename(&agent.id);
+        }
+        for skill in &mut file.skills {
+            skill.agent = rename(&skill.agent);
+        }
+        for (i, agent) in file.agents.iter().enumerate() {
+            if let Some(first) = file.agents[..i].iter().position(|a| a.id == agent.id) {
+                let place = renames
+                    .iter()
+                    .rposition(|(_, new)| *new == agent.id)
+                    .unwrap_or(i);
+                return Err(invalid(
+                    place,
+                    format!(
+                        "two agents would be called `{}` (agents {first} and {i})",
+                        agent.id
+                    ),
+                ));
+            }
+        }
+        Ok(file)
+    }
+
+    /// The problem with its people renamed, in order: `names[i]` becomes the
+    /// id of the `i`-th person of [`ProblemFile::people`]. There must be one
+    /// name per person; errors name the name (`people[i]`).
+    pub fn rename_people(&self, names: &[String]) -> Result<ProblemFile, InputError> {
+        let people = self.people();
+        if names.len() != people.len() {
+            return Err(InputError::Invalid {
+                place: "people".into(),
+                message: format!(
+                    "{} name(s) for the problem's {} people ({})",
+                    names.len(),
+                    people.len(),
+                    people.join(", ")
+                ),
+            });
+        }
+        let renames: Vec<(String, String)> = people
+            .iter()
+            .map(|p| p.to_string())
+            .zip(names.iter().cloned())
+            .collect();
+        self.rename_agents(&renames).map_err(|e| match e {
+            InputError::Invalid { place, message } => InputError::Invalid {
+                place: place.replace("renames", "people"),
+                message,
+            },
+            other => other,
+        })
+    }
 }
 
 /// One agent of the team.
@@ -245,4 +367,99 @@ pub struct ObservationEntry {
     /// the latest; otherwise it follows from the durations by the timing semantics).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub finish: Option<f64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LEGO: &str = include_str!("../../../examples/lego-cell.json");
+
+    fn lego() -> ProblemFile {
+        crate::parse::from_text(LEGO).unwrap()
+    }
+
+    fn pairs(list: &[(&str, &str)]) -> Vec<(String, String)> {
+        list.iter()
+            .map(|(a, b)| (a.to_string(), b.to_string()))
+            .collect()
+    }
+
+    #[test]
+    fn renaming_rewrites_every_reference_and_the_problem_stays_valid() {
+        let file = lego();
+        let renamed = file
+            .rename_agents(&pairs(&[("alex", "Ana María"), ("sawyer", "arm")]))
+            .unwrap();
+        let ids: Vec<&str> = renamed.agents.iter().map(|a| a.id.as_str()).collect();
+        assert_eq!(ids, ["Ana María", "sam", "arm"]);
+        assert!(
+            renamed
+                .skills
+                .iter()
+                .all(|s| s.agent != "alex" && s.agent != "sawyer")
+        );
+        let ana = renamed
+            .skills
+            .iter()
+            .filter(|s| s.agent == "Ana María")
+            .count();
+        let alex = file.skills.iter().filter(|s| s.agent == "alex").count();
+        assert_eq!(ana, alex);
+        // Apart from the names, nothing changed.
+        assert_eq!(renamed.jobs, file.jobs);
+        assert_eq!(renamed.precedence, file.precedence);
+        assert_eq!(renamed.deadlines, file.deadlines);
+        crate::Problem::from_file(renamed).unwrap();
+    }
+
+    #[test]
+    fn people_are_renamed_in_order_and_may_swap_names() {
+        let file = lego();
+        assert_eq!(file.people(), ["alex", "sam"]);
+        let swapped = file
+            .rename_people(&["sam".to_string(), "alex".to_string()])
+            .unwrap();
+        let original = file.skills.iter().find(|s| s.agent == "alex").unwrap();
+        let moved = swapped.skills.iter().find(|s| s.agent == "sam").unwrap();
+        assert_eq!(
+            (moved.task.as_str(), moved.c),
+            (original.task.as_str(), original.c)
+        );
+        assert_eq!(swapped.people(), ["sam", "alex"]);
+    }
+
+    #[test]
+    fn bad_names_are_refused_with_their_place() {
+        let file = lego();
+        let check = |names: &[&str], says: &str| {
+            let names: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+            let error = file.rename_people(&names).unwrap_err().to_string();
+            assert!(error.contains(says), "expected `{says}` in: {error}");
+        };
+        check(&["ana"], "1 name(s) for the problem's 2 people (alex, sam)");
+        check(&["ana", ""], "people[1]: a name must not be empty");
+        check(&[" ana", "bo"], "people[0]: ` ana` starts or ends");
+        check(
+            &["ana", "ana"],
+            "people[1]: two agents would be called `ana`",
+        );
+        check(
+            &["sawyer", "bo"],
+            "people[0]: two agents would be called `sawyer`",
+        );
+        check(&["ana", "b\no"], "people[1]: a name must not hold control");
+        let long = "x".repeat(MAX_AGENT_NAME + 1);
+        check(&["ana", &long], "at most 60 characters");
+        let error = file
+            .rename_agents(&pairs(&[("zoe", "ana")]))
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("renames[0]: unknown agent `zoe`"), "{error}");
+        let error = file
+            .rename_agents(&pairs(&[("alex", "ana"), ("alex", "bo")]))
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("renamed twice"), "{error}");
+    }
 }

@@ -519,3 +519,80 @@ fn replanning_keeps_what_started_and_moves_the_rest() {
     session.record(1, &times).unwrap();
     assert_eq!(session.round(), 2);
 }
+
+#[test]
+fn skill_progress_is_the_current_estimate_against_the_times_in_order() {
+    let mut template = lego();
+    // Practice before the session shifts every repetition number.
+    let before = template
+        .skills
+        .iter_mut()
+        .find(|s| s.agent == "alex" && s.task == "build-car")
+        .unwrap();
+    before.practice = 2;
+    let mut session = Session::new(template, config(Strategy::Exploit, 2, 0)).unwrap();
+    let fresh = session.skill_progress("alex", "build-car").unwrap();
+    assert_eq!((fresh.practice_before, fresh.last_repetition()), (2, 2));
+    assert!(fresh.observed.is_empty());
+    for round in 1..=2 {
+        let mut times = good_times(&session);
+        for (i, o) in times.observations.iter_mut().enumerate() {
+            o.duration = 50.0 + 10.0 * f64::from(round) + i as f64;
+        }
+        session.record(round, &times).unwrap();
+    }
+    let people = session.people_progress();
+    assert!(people.iter().all(|p| p.agent != "sawyer"), "no robot");
+    assert_eq!(people.len(), 12, "two people, six tasks each");
+    let mut seen = 0;
+    for progress in &people {
+        // Every recorded time of the pair, rounds in order, each agent's order within.
+        let expected: Vec<(u32, f64)> = session
+            .history()
+            .iter()
+            .flat_map(|r| {
+                r.times
+                    .iter()
+                    .flatten()
+                    .filter(|t| t.agent == progress.agent && t.task == progress.task)
+                    .map(move |t| (r.round, t.duration))
+            })
+            .collect();
+        let got: Vec<(u32, f64)> = progress
+            .observed
+            .iter()
+            .map(|o| (o.round, o.duration))
+            .collect();
+        assert_eq!(got, expected, "{} at {}", progress.agent, progress.task);
+        for (i, o) in progress.observed.iter().enumerate() {
+            assert_eq!(o.repetition, progress.practice_before + i as u32 + 1);
+        }
+        seen += progress.observed.len();
+        // The curve is the session's current skill, whose practice counts every time.
+        let problem = session.problem();
+        let skill = problem
+            .skill(
+                problem.agent_by_name(&progress.agent).unwrap(),
+                problem.task_by_name(&progress.task).unwrap(),
+            )
+            .unwrap();
+        assert_eq!(
+            skill.practice,
+            progress.practice_before + progress.observed.len() as u32
+        );
+        let next = f64::from(progress.last_repetition() + 1);
+        assert_eq!(progress.expected(next), skill.mean_of_repetition(0));
+        assert_eq!(progress.sd, skill.sd);
+    }
+    let human_jobs: usize = session
+        .history()
+        .iter()
+        .flat_map(|r| r.times.iter().flatten())
+        .filter(|t| t.agent != "sawyer")
+        .count();
+    assert_eq!(seen, human_jobs);
+    let car = session.skill_progress("alex", "build-car").unwrap();
+    assert_eq!(car.practice_before, 2);
+    assert!(session.skill_progress("zoe", "build-car").is_none());
+    assert!(session.skill_progress("alex", "build-rocket").is_none());
+}
