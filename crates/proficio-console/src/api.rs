@@ -15,7 +15,6 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use proficio::format::AgentKind;
 use proficio::survey::{Answers, Scores, SurveyRow, score, write_survey_csv};
 
 use crate::store::{NewSession, StoredSession, StoredSurvey, SurveyAdded, Update};
@@ -60,6 +59,10 @@ pub struct CreateRequest {
     /// A name for people to tell sessions apart.
     #[serde(default)]
     pub name: String,
+    /// New names for the problem's people (its human agents, in file order),
+    /// one per person; empty keeps the problem's ids.
+    #[serde(default)]
+    pub people: Vec<String>,
     /// Generations of each round's search (default the library's).
     #[serde(default)]
     pub generations: Option<usize>,
@@ -124,8 +127,14 @@ pub fn create(state: &AppState, request: CreateRequest) -> Result<StoredSession,
         })?;
         (strategy, false)
     };
-    let template: ProblemFile = proficio::parse::from_value(request.problem)
+    let mut template: ProblemFile = proficio::parse::from_value(request.problem)
         .map_err(|e| unprocessable(format!("problem: {e}")))?;
+    if !request.people.is_empty() {
+        // The library rewrites every reference to each person and checks the names.
+        template = template
+            .rename_people(&request.people)
+            .map_err(|e| unprocessable(e.to_string()))?;
+    }
     let defaults = Settings::default();
     let config = SessionConfig {
         strategy,
@@ -513,10 +522,9 @@ pub fn people(session: &Session) -> Vec<String> {
     session
         .file()
         .template
-        .agents
-        .iter()
-        .filter(|a| a.kind == AgentKind::Human)
-        .map(|a| a.id.clone())
+        .people()
+        .into_iter()
+        .map(str::to_string)
         .collect()
 }
 

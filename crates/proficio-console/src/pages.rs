@@ -1,7 +1,11 @@
 //! Server-rendered pages: the session list with a create form, and a round
 //! page with the announcement, the schedule as an SVG Gantt chart and a form
-//! of one seconds field per job. Everything user-supplied goes through
-//! [`escape`].
+//! of one seconds field per job, and a summary page ([`summary`]) with the
+//! makespan by round, each person's learning curves and the questionnaire.
+//! Everything user-supplied goes through [`escape`].
+
+pub mod plot;
+pub mod summary;
 
 use std::fmt::Write as _;
 
@@ -30,6 +34,8 @@ pub fn routes() -> Router<AppState> {
         .route("/sessions", post(create_form))
         .route("/sessions/{id}", get(session_page))
         .route("/sessions/{id}/rounds/{n}", post(record_form))
+        .route("/sessions/{id}/summary", get(summary::summary_page))
+        .route("/sessions/{id}/survey", post(summary::survey_form_post))
 }
 
 /// Escapes text for HTML content and quoted attribute values.
@@ -97,7 +103,7 @@ fn index_html(state: &AppState, sessions: &[StoredSession], message: Option<&str
             let _ = write!(
                 body,
                 "<tr><td>{id}</td><td>{name}</td><td>{strategy}{drawn}</td><td>{progress}</td>\
-                 <td><a href=\"/sessions/{id}\">open</a></td></tr>",
+                 <td><a href=\"/sessions/{id}\">open</a> · <a href=\"/sessions/{id}/summary\">summary</a></td></tr>",
                 id = s.id,
                 name = escape(&s.name),
                 strategy = escape(&s.strategy),
@@ -123,14 +129,42 @@ fn index_html(state: &AppState, sessions: &[StoredSession], message: Option<&str
          <label>Problem <select name=\"source\"><option value=\"lego\">the bundled LEGO cell</option>\
          <option value=\"upload\">the uploaded file</option></select>\
          <input type=\"file\" name=\"problem\" accept=\".json,application/json\"></label>\
+         {people}\
          <label>Strategy <select name=\"strategy\"><option>random</option>{strategies}</select></label>\
          <label>Rounds <input type=\"number\" name=\"rounds\" value=\"5\" min=\"1\" max=\"{rounds}\"></label>\
          {token}<button type=\"submit\">Create</button></form>",
         max = api::MAX_NAME,
         rounds = crate::MAX_ROUNDS,
         token = token_field(state),
+        people = people_field(),
     );
     page("proficio sessions", &body)
+}
+
+/// The create form's field for the people's names: one list, comma-separated,
+/// in the order of the problem's people, so that it serves the bundled cell
+/// and any uploaded problem alike.
+fn people_field() -> String {
+    let lego: Vec<String> = serde_json::from_str::<proficio::format::ProblemFile>(LEGO_CELL)
+        .map(|p| p.people().iter().map(|s| s.to_string()).collect())
+        .unwrap_or_default();
+    format!(
+        "<label>The people's names <input name=\"people\" size=\"30\" placeholder=\"{}\"> \
+         <small>comma-separated, in the order of the problem's people (the LEGO cell's are {}); \
+         empty keeps the problem's names</small></label>",
+        escape(&lego.join(", ")),
+        escape(&lego.join(" and "))
+    )
+}
+
+/// The names of the create form's `people` field: empty for a blank field,
+/// else each comma-separated name trimmed (the library checks them).
+fn people_names(field: &str) -> Vec<String> {
+    if field.trim().is_empty() {
+        Vec::new()
+    } else {
+        field.split(',').map(|n| n.trim().to_string()).collect()
+    }
 }
 
 async fn index(State(state): State<AppState>) -> Response {
@@ -165,6 +199,7 @@ async fn create_form(State(state): State<AppState>, multipart: Multipart) -> Res
 async fn create_from_form(state: &AppState, mut multipart: Multipart) -> Result<i64, ApiError> {
     let bad =
         |e: axum::extract::multipart::MultipartError| ApiError::new(e.status(), e.body_text());
+    let mut people = String::new();
     let (mut name, mut source, mut strategy, mut rounds, mut token) = (
         String::new(),
         String::from("lego"),
@@ -183,6 +218,7 @@ async fn create_from_form(state: &AppState, mut multipart: Multipart) -> Result<
             "rounds" => rounds = value,
             "token" => token = Some(value),
             "problem" => upload = value,
+            "people" => people = value,
             _ => {}
         }
     }
@@ -210,6 +246,7 @@ async fn create_from_form(state: &AppState, mut multipart: Multipart) -> Result<
         strategy,
         rounds,
         name,
+        people: people_names(&people),
         generations: None,
         seed: None,
     };
@@ -331,7 +368,8 @@ fn session_html(
         format!("Session {}: {}", stored.id, stored.name)
     };
     let mut body = format!(
-        "<p><a href=\"/\">Sessions</a></p><h1>{}</h1><p>Strategy {}{}, {} rounds. \
+        "<p><a href=\"/\">Sessions</a> · <a href=\"/sessions/{id}/summary\">Summary</a></p>\
+         <h1>{}</h1><p>Strategy {}{}, {} rounds. \
          <a href=\"/api/sessions/{id}/export.csv\">Export (study CSV)</a></p>",
         escape(&title),
         escape(&summary.strategy),
@@ -384,7 +422,14 @@ fn session_html(
                 open.round
             );
         }
-        None => body.push_str("<h2>The session is finished.</h2>"),
+        None => {
+            let _ = write!(
+                body,
+                "<h2>The session is finished.</h2><p class=\"announcement\">\
+                 <a href=\"/sessions/{}/summary\">The summary and the questionnaire</a></p>",
+                stored.id
+            );
+        }
     }
     let finished: Vec<_> = session
         .history()
@@ -519,7 +564,7 @@ async fn record_form(
             )));
         }
         match api::record(&state2, id, round, &times) {
-            Ok(_) => Ok(Ok(())),
+            Ok((_, recorded)) => Ok(Ok(recorded.is_finished())),
             Err(e) if e.status.is_client_error() => Ok(Err((
                 stored,
                 session,
@@ -533,7 +578,9 @@ async fn record_form(
     })
     .await;
     match outcome {
-        Ok(Ok(())) => Redirect::to(&format!("/sessions/{id}")).into_response(),
+        // The last round leads to the summary, where the questionnaire is.
+        Ok(Ok(true)) => Redirect::to(&format!("/sessions/{id}/summary")).into_response(),
+        Ok(Ok(false)) => Redirect::to(&format!("/sessions/{id}")).into_response(),
         Ok(Err((stored, session, values, errors, message, status))) => (
             status,
             Html(session_html(

@@ -1,0 +1,518 @@
+//! The summary page of a session (`/sessions/{id}/summary`): the makespan by
+//! round, each person's estimated learning curve at each task against their
+//! recorded times, and once the session is finished the questionnaire, one
+//! form per person who has not answered it yet (`POST /sessions/{id}/survey`).
+//!
+//! Every number drawn comes from the library ([`Session::people_progress`],
+//! the rounds' recorded and expected makespans, [`proficio::survey`]'s
+//! scores); the questionnaire is checked and stored by the JSON API's own
+//! [`api::submit_survey`].
+
+use std::fmt::Write as _;
+
+use axum::extract::rejection::PathRejection;
+use axum::extract::{Form, Path, State};
+use axum::http::StatusCode;
+use axum::response::{Html, IntoResponse, Redirect, Response};
+use proficio::online::Session;
+use proficio::online::session::SkillProgress;
+use proficio::survey::{ANSWER_RANGE, ITEM_COUNT, ITEMS};
+
+use super::plot::{BLUE, Chart, ORANGE};
+use super::{error_page, escape, load_by_path, page, plot::Mark, token_field};
+use crate::api::{self, SessionSummary, SurveyRequest, SurveyView, form_authorized, session_id};
+use crate::store::StoredSession;
+use crate::{ApiError, AppState, blocking};
+
+/// The words of the seven answers, from 1 to 7.
+pub const ANSWER_LABELS: [&str; 7] = [
+    "strongly disagree",
+    "disagree",
+    "somewhat disagree",
+    "neither agree nor disagree",
+    "somewhat agree",
+    "agree",
+    "strongly agree",
+];
+
+/// A questionnaire that came back with errors: what the person chose, and
+/// the message of each item that is missing or wrong.
+struct Draft {
+    person: String,
+    values: Vec<String>,
+    errors: Vec<Option<String>>,
+    message: Option<String>,
+}
+
+/// The styles only this page needs (the page's own style sheet is shared).
+const SUMMARY_STYLE: &str = "<style>.plots{display:grid;grid-template-columns:repeat(auto-fill,minmax(19rem,1fr));gap:1rem}\
+.plots figure{margin:0}.plots figcaption{font-size:.95rem;color:#333}\
+.survey td,.survey th{text-align:center}.survey td.item{text-align:left;max-width:24rem}\
+.survey input[type=radio]{width:1.6rem;height:1.6rem}.survey th small{display:block;font-weight:normal}\
+fieldset{border:1px solid #ccc;margin:1rem 0}.wide{max-width:46rem}</style>";
+
+fn title_of(stored: &StoredSession) -> String {
+    if stored.name.is_empty() {
+        format!("Session {}", stored.id)
+    } else {
+        format!("Session {}: {}", stored.id, stored.name)
+    }
+}
+
+/// The makespan of every round: observed where recorded, and the expected
+/// makespan each round was planned with (the open round's too).
+pub fn makespan_svg(session: &Session) -> String {
+    let history = session.history();
+    let observed: Vec<(f64, f64)> = history
+        .iter()
+        .filter_map(|r| Some((f64::from(r.round), r.makespan?)))
+        .collect();
+    let expected: Vec<(f64, f64)> = history
+        .iter()
+        .map(|r| (f64::from(r.round), r.expected.makespan))
+        .collect();
+    let top = observed
+        .iter()
+        .chain(&expected)
+        .map(|p| p.1)
+        .fold(0.0, f64::max);
+    let chart = Chart {
+        title: "Observed and expected makespan".into(),
+        x_label: "round".into(),
+        y_label: "makespan (seconds)".into(),
+        x_range: (0.5, f64::from(session.rounds()) + 0.5),
+        y_range: (0.0, (top * 1.1).max(1.0)),
+        whole_x: true,
+        marks: vec![
+            Mark::Line {
+                points: expected.clone(),
+                colour: ORANGE,
+                dashed: true,
+            },
+            Mark::Dots {
+                points: expected
+                    .iter()
+                    .map(|&(r, m)| (r, m, format!("round {r}: expected {m:.0} s")))
+                    .collect(),
+                colour: ORANGE,
+                hollow: true,
+            },
+            Mark::Line {
+                points: observed.clone(),
+                colour: BLUE,
+                dashed: false,
+            },
+            Mark::Dots {
+                points: observed
+                    .iter()
+                    .map(|&(r, m)| (r, m, format!("round {r}: observed {m:.1} s")))
+                    .collect(),
+                colour: BLUE,
+                hollow: false,
+            },
+        ],
+        legend: vec![
+            ("observed".into(), BLUE, false),
+            ("expected when planned".into(), ORANGE, true),
+        ],
+        width: 640.0,
+        height: 320.0,
+    };
+    chart.svg()
+}
+
+/// One person's curve at one task: the current estimate as a line (with a
+/// band of one sd either side) over repetitions 1 to the last recorded one,
+/// and the recorded times as dots.
+pub fn curve_svg(progress: &SkillProgress) -> String {
+    let last = progress.last_repetition().max(2);
+    let steps = 4 * (last - 1);
+    let samples: Vec<f64> = (0..=steps).map(|i| 1.0 + f64::from(i) / 4.0).collect();
+    let line: Vec<(f64, f64)> = samples.iter().map(|&r| (r, progress.expected(r))).collect();
+    let band: Vec<(f64, f64, f64)> = line
+        .iter()
+        .map(|&(r, m)| (r, (m - progress.sd).max(0.0), m + progress.sd))
+        .collect();
+    let dots: Vec<(f64, f64, String)> = progress
+        .observed
+        .iter()
+        .map(|o| {
+            (
+                f64::from(o.repetition),
+                o.duration,
+                format!(
+                    "repetition {} (round {}): {:.1} s",
+                    o.repetition, o.round, o.duration
+                ),
+            )
+        })
+        .collect();
+    let top = band
+        .iter()
+        .map(|b| b.2)
+        .chain(dots.iter().map(|d| d.1))
+        .fold(0.0, f64::max);
+    let chart = Chart {
+        title: format!("{} at {}", progress.agent, progress.task),
+        x_label: "repetition".into(),
+        y_label: "duration (seconds)".into(),
+        x_range: (0.5, f64::from(last) + 0.5),
+        y_range: (0.0, (top * 1.08).max(1.0)),
+        whole_x: true,
+        marks: vec![
+            Mark::Band {
+                points: band,
+                colour: ORANGE,
+            },
+            Mark::Line {
+                points: line,
+                colour: ORANGE,
+                dashed: false,
+            },
+            Mark::Dots {
+                points: dots,
+                colour: BLUE,
+                hollow: false,
+            },
+        ],
+        legend: Vec::new(),
+        width: 320.0,
+        height: 240.0,
+    };
+    chart.svg()
+}
+
+/// The learning-curve section: per person, one plot per task they have
+/// done, and the tasks they have not tried yet.
+fn curves_html(session: &Session) -> String {
+    let progress = session.people_progress();
+    let mut body = String::from(
+        "<h2 id=\"curves\">Learning curves</h2><p>Each plot is one person at one task: the line is \
+         the session's current estimate of their curve (the shaded band one standard deviation either \
+         side), the dots their recorded times.</p>",
+    );
+    if progress.iter().all(|p| p.observed.is_empty()) {
+        body.push_str("<p>No times recorded yet: the curves appear after round 1.</p>");
+        return body;
+    }
+    for person in api::people(session) {
+        let theirs: Vec<&SkillProgress> = progress.iter().filter(|p| p.agent == person).collect();
+        let _ = write!(body, "<h3>{}</h3>", escape(&person));
+        let done: Vec<&&SkillProgress> = theirs.iter().filter(|p| !p.observed.is_empty()).collect();
+        if done.is_empty() {
+            body.push_str("<p>No recorded times yet.</p>");
+        } else {
+            body.push_str("<div class=\"plots\">");
+            for p in &done {
+                let next = p.last_repetition() + 1;
+                let _ = write!(
+                    body,
+                    "<figure>{}<figcaption>{task}: c {c:.1} s, k {k:.1} s, beta {beta:.2}, sd {sd:.1} s; \
+                     repetition {next} expected {expected:.0} s.</figcaption></figure>",
+                    curve_svg(p),
+                    task = escape(&p.task),
+                    c = p.curve.c,
+                    k = p.curve.k,
+                    beta = p.curve.beta,
+                    sd = p.sd,
+                    expected = p.expected(f64::from(next)),
+                );
+            }
+            body.push_str("</div>");
+        }
+        let untried: Vec<String> = theirs
+            .iter()
+            .filter(|p| p.observed.is_empty())
+            .map(|p| escape(&p.task))
+            .collect();
+        if !untried.is_empty() {
+            let _ = write!(body, "<p>Not tried yet: {}.</p>", untried.join(", "));
+        }
+    }
+    body
+}
+
+/// The scale scores of those who answered, and a form for each who has not.
+fn survey_html(
+    state: &AppState,
+    stored: &StoredSession,
+    session: &Session,
+    surveys: &[SurveyView],
+    draft: Option<&Draft>,
+) -> String {
+    let mut body = String::from("<h2 id=\"survey\">Questionnaire</h2>");
+    if !session.is_finished() {
+        let _ = write!(
+            body,
+            "<p>The questionnaire comes after the last round (round {} of {} is open).</p>",
+            session.round(),
+            session.rounds()
+        );
+        return body;
+    }
+    if !surveys.is_empty() {
+        body.push_str(
+            "<table><tr><th>person</th><th>fluency</th><th>trust</th><th>difficulty</th></tr>",
+        );
+        for s in surveys {
+            let _ = write!(
+                body,
+                "<tr><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td></tr>",
+                escape(&s.person),
+                s.scores.fluency,
+                s.scores.trust,
+                s.scores.difficulty
+            );
+        }
+        body.push_str(
+            "</table><p>Scores are the mean of each scale's items on the 1 to 7 scale, items 4 \
+             and 13 reversed; difficulty is higher when the work was harder.</p>",
+        );
+    }
+    let waiting: Vec<String> = api::people(session)
+        .into_iter()
+        .filter(|p| !surveys.iter().any(|s| s.person == *p))
+        .collect();
+    if waiting.is_empty() {
+        body.push_str("<p>Everyone has answered the questionnaire.</p>");
+    }
+    // A message about someone without a form (already answered, or not a
+    // person of the session) goes at the top, where it is seen.
+    if let Some(d) = draft.filter(|d| !waiting.contains(&d.person))
+        && let Some(message) = &d.message
+    {
+        let _ = write!(body, "<p class=\"error\">{}</p>", escape(message));
+    }
+    for (n, person) in waiting.iter().enumerate() {
+        let draft = draft.filter(|d| d.person == *person);
+        body.push_str(&survey_form(state, stored.id, n, person, draft));
+    }
+    body
+}
+
+/// One person's questionnaire form: the eighteen statements, each a row of
+/// seven radio buttons, and what came back wrong beside its item.
+fn survey_form(state: &AppState, id: i64, n: usize, person: &str, draft: Option<&Draft>) -> String {
+    let mut form = format!(
+        "<fieldset id=\"survey-{n}\"><legend>Questionnaire of <strong>{who}</strong></legend>\
+         <form method=\"post\" action=\"/sessions/{id}/survey\">\
+         <input type=\"hidden\" name=\"person\" value=\"{who}\">",
+        who = escape(person),
+    );
+    if let Some(message) = draft.and_then(|d| d.message.as_deref()) {
+        let _ = write!(form, "<p class=\"error\">{}</p>", escape(message));
+    }
+    form.push_str("<table class=\"survey\"><tr><th>statement</th>");
+    for (i, label) in ANSWER_LABELS.iter().enumerate() {
+        let _ = write!(form, "<th>{}<small>{label}</small></th>", i + 1);
+    }
+    form.push_str("</tr>");
+    let (low, high) = ANSWER_RANGE;
+    for (i, item) in ITEMS.iter().enumerate() {
+        let chosen = draft.and_then(|d| d.values.get(i)).map(String::as_str);
+        let error = draft
+            .and_then(|d| d.errors.get(i))
+            .and_then(Option::as_deref)
+            .map(|e| format!("<span class=\"error\">{}</span>", escape(e)))
+            .unwrap_or_default();
+        let _ = write!(
+            form,
+            "<tr><td class=\"item\" id=\"s{n}-q{k}\">{k}. {text}{error}</td>",
+            k = item.number,
+            text = escape(item.text),
+        );
+        for value in low..=high {
+            let checked = if chosen == Some(value.to_string().as_str()) {
+                " checked"
+            } else {
+                ""
+            };
+            let _ = write!(
+                form,
+                "<td><input type=\"radio\" id=\"s{n}-q{k}-{value}\" name=\"q{k}\" value=\"{value}\" \
+                 aria-label=\"item {k}: {value} {label}\" aria-describedby=\"s{n}-q{k}\"{checked}></td>",
+                k = item.number,
+                label = ANSWER_LABELS[usize::from(value - low)],
+            );
+        }
+        form.push_str("</tr>");
+    }
+    let _ = write!(
+        form,
+        "</table>{}<button type=\"submit\">Save the answers of {}</button></form></fieldset>",
+        token_field(state),
+        escape(person)
+    );
+    form
+}
+
+fn summary_html(
+    state: &AppState,
+    stored: &StoredSession,
+    session: &Session,
+    surveys: &[SurveyView],
+    draft: Option<&Draft>,
+) -> String {
+    let summary = SessionSummary::of(stored);
+    let title = format!("{}: summary", title_of(stored));
+    let status = if summary.finished {
+        format!("finished ({} rounds)", summary.rounds)
+    } else {
+        format!(
+            "round {} of {} is open (<a href=\"/sessions/{}\">the round page</a>)",
+            summary.round, summary.rounds, stored.id
+        )
+    };
+    let mut body = format!(
+        "{SUMMARY_STYLE}<p><a href=\"/\">Sessions</a> · <a href=\"/sessions/{id}\">Round page</a></p>\
+         <h1>{}</h1><p>Strategy {}{}; {status}. <a href=\"/api/sessions/{id}/export.csv\">Export (study CSV)</a> · \
+         <a href=\"/api/sessions/{id}/survey.csv\">Questionnaires (CSV)</a></p>\
+         <h2 id=\"makespan\">Makespan by round</h2><div class=\"wide\">{}</div>",
+        escape(&title),
+        escape(&summary.strategy),
+        if summary.drawn { " (drawn)" } else { "" },
+        makespan_svg(session),
+        id = stored.id,
+    );
+    body.push_str(&curves_html(session));
+    body.push_str(&survey_html(state, stored, session, surveys, draft));
+    page(&title, &body)
+}
+
+/// `GET /sessions/{id}/summary`.
+pub async fn summary_page(
+    State(state): State<AppState>,
+    path: Result<Path<String>, PathRejection>,
+) -> Response {
+    let id = match load_by_path(path) {
+        Ok(id) => id,
+        Err(e) => return error_page(e),
+    };
+    let state2 = state.clone();
+    let loaded = blocking(move || {
+        let (stored, session) = api::fetch(&state2, id)?;
+        let surveys = api::session_surveys(&state2, id)?;
+        Ok((stored, session, surveys))
+    })
+    .await;
+    match loaded {
+        Ok((stored, session, surveys)) => {
+            Html(summary_html(&state, &stored, &session, &surveys, None)).into_response()
+        }
+        Err(e) => error_page(e),
+    }
+}
+
+/// The answer index of a library or API message about `answers[i]`.
+fn answer_of(message: &str) -> Option<usize> {
+    let rest = message.strip_prefix("answers[")?;
+    rest[..rest.find(']')?].parse().ok()
+}
+
+/// Each item's chosen value (`q1` to `q18`), and what is wrong with it before
+/// the API sees it: missing, or not a whole number.
+fn read_answers(fields: &[(String, String)]) -> (Vec<String>, Vec<Option<String>>, Vec<i64>) {
+    let mut values = Vec::with_capacity(ITEM_COUNT);
+    let mut errors = Vec::with_capacity(ITEM_COUNT);
+    let mut answers = Vec::with_capacity(ITEM_COUNT);
+    for item in &ITEMS {
+        let key = format!("q{}", item.number);
+        let value = fields
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, v)| v.trim().to_string())
+            .unwrap_or_default();
+        let (error, answer) = match value.parse::<i64>() {
+            _ if value.is_empty() => (Some("an answer is needed".to_string()), 0),
+            Ok(a) => (None, a),
+            Err(_) => (
+                Some(format!("`{value}` is not a whole number from 1 to 7")),
+                0,
+            ),
+        };
+        values.push(value);
+        errors.push(error);
+        answers.push(answer);
+    }
+    (values, errors, answers)
+}
+
+/// `POST /sessions/{id}/survey`: one person's answers from the form, stored
+/// through [`api::submit_survey`] (the JSON API's checks); on an error the
+/// summary comes back with the message beside the item, and nothing is stored.
+pub async fn survey_form_post(
+    State(state): State<AppState>,
+    path: Result<Path<String>, PathRejection>,
+    Form(fields): Form<Vec<(String, String)>>,
+) -> Response {
+    let Ok(Path(id)) = path else {
+        return error_page(ApiError::new(StatusCode::NOT_FOUND, "no such page"));
+    };
+    let id = match session_id(&id) {
+        Ok(id) => id,
+        Err(e) => return error_page(e),
+    };
+    let field = |name: &str| {
+        fields
+            .iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| v.clone())
+    };
+    if let Err(e) = form_authorized(&state.config, field("token").as_deref()) {
+        return error_page(e);
+    }
+    let person = field("person").unwrap_or_default();
+    let (values, mut errors, answers) = read_answers(&fields);
+    let state2 = state.clone();
+    let outcome = blocking(move || {
+        let mut message = None;
+        let mut status = StatusCode::UNPROCESSABLE_ENTITY;
+        if errors.iter().all(Option::is_none) {
+            let request = SurveyRequest {
+                person: person.clone(),
+                answers: answers.into_iter().map(serde_json::Value::from).collect(),
+            };
+            match api::submit_survey(&state2, id, request) {
+                Ok(_) => return Ok(None),
+                Err(e) if e.status.is_client_error() => {
+                    status = e.status;
+                    match answer_of(&e.message).filter(|&i| i < errors.len()) {
+                        Some(i) => errors[i] = Some(e.message),
+                        None => message = Some(e.message),
+                    }
+                }
+                Err(e) => return Err(e),
+            }
+        } else {
+            let missing = errors.iter().filter(|e| e.is_some()).count();
+            message = Some(format!(
+                "{missing} of the {ITEM_COUNT} statements have no valid answer (marked below); nothing was saved"
+            ));
+        }
+        let (stored, session) = api::fetch(&state2, id)?;
+        let surveys = api::session_surveys(&state2, id)?;
+        let draft = Draft {
+            person,
+            values,
+            errors,
+            message,
+        };
+        Ok(Some((status, stored, session, surveys, draft)))
+    })
+    .await;
+    match outcome {
+        Ok(None) => Redirect::to(&format!("/sessions/{id}/summary#survey")).into_response(),
+        Ok(Some((status, stored, session, surveys, draft))) => (
+            status,
+            Html(summary_html(
+                &state,
+                &stored,
+                &session,
+                &surveys,
+                Some(&draft),
+            )),
+        )
+            .into_response(),
+        Err(e) => error_page(e),
+    }
+}
