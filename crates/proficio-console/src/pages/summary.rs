@@ -241,6 +241,21 @@ fn survey_html(
     draft: Option<&Draft>,
 ) -> String {
     let mut body = String::from("<h2 id=\"survey\">Questionnaire</h2>");
+    let waiting: Vec<String> = if session.is_finished() {
+        api::people(session)
+            .into_iter()
+            .filter(|p| !surveys.iter().any(|s| s.person == *p))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    // A message about someone without a form (already answered, not a person
+    // of the session, or too early) goes at the top, where it is seen.
+    if let Some(d) = draft.filter(|d| !waiting.contains(&d.person))
+        && let Some(message) = &d.message
+    {
+        let _ = write!(body, "<p class=\"error\">{}</p>", escape(message));
+    }
     if !session.is_finished() {
         let _ = write!(
             body,
@@ -269,19 +284,8 @@ fn survey_html(
              and 13 reversed; difficulty is higher when the work was harder.</p>",
         );
     }
-    let waiting: Vec<String> = api::people(session)
-        .into_iter()
-        .filter(|p| !surveys.iter().any(|s| s.person == *p))
-        .collect();
     if waiting.is_empty() {
         body.push_str("<p>Everyone has answered the questionnaire.</p>");
-    }
-    // A message about someone without a form (already answered, or not a
-    // person of the session) goes at the top, where it is seen.
-    if let Some(d) = draft.filter(|d| !waiting.contains(&d.person))
-        && let Some(message) = &d.message
-    {
-        let _ = write!(body, "<p class=\"error\">{}</p>", escape(message));
     }
     for (n, person) in waiting.iter().enumerate() {
         let draft = draft.filter(|d| d.person == *person);

@@ -1,0 +1,533 @@
+//! The pages as a browser sees them: the real app on a free loopback port, a
+//! temporary database, HTML over HTTP. The summary page (plots and the
+//! questionnaire), the questionnaire's form route and the people's names of
+//! the create form.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::Arc;
+
+use proficio_console::store::{SqliteStore, Store};
+use proficio_console::{Config, app};
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+
+const LEGO: &str = include_str!("../../../examples/lego-cell.json");
+
+/// The store under test.
+fn open_store(path: &Path) -> Arc<dyn Store> {
+    Arc::new(SqliteStore::open(path).expect("the store opens"))
+}
+
+struct Server {
+    base: String,
+    /// A client that does not follow redirects, to see where a form leads.
+    client: reqwest::Client,
+    task: tokio::task::JoinHandle<()>,
+}
+
+impl Server {
+    async fn start(db: &Path, config: Config) -> Server {
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let base = format!("http://{}", listener.local_addr().unwrap());
+        let app = app(open_store(db), config);
+        let task = tokio::spawn(async move {
+            axum::serve(listener, app).await.unwrap();
+        });
+        let client = reqwest::Client::builder()
+            .redirect(reqwest::redirect::Policy::none())
+            .build()
+            .unwrap();
+        Server { base, client, task }
+    }
+
+    async fn stop(self) {
+        self.task.abort();
+        let _ = self.task.await;
+    }
+
+    fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.base)
+    }
+
+    async fn get(&self, path: &str) -> Value {
+        let response = self.client.get(self.url(path)).send().await.unwrap();
+        assert_eq!(response.status(), StatusCode::OK, "GET {path}");
+        response.json().await.unwrap()
+    }
+
+    async fn html(&self, path: &str) -> String {
+        let response = self.client.get(self.url(path)).send().await.unwrap();
+        assert_eq!(response.status(), StatusCode::OK, "GET {path}");
+        response.text().await.unwrap()
+    }
+
+    async fn post(&self, path: &str, body: &Value) -> (StatusCode, Value) {
+        let response = self
+            .client
+            .post(self.url(path))
+            .json(body)
+            .send()
+            .await
+            .unwrap();
+        let status = response.status();
+        (status, response.json().await.unwrap())
+    }
+
+    /// A form post: the status, where it leads (if it redirects) and the page.
+    async fn form(&self, path: &str, fields: &[(String, String)]) -> (StatusCode, String, String) {
+        let response = self
+            .client
+            .post(self.url(path))
+            .form(fields)
+            .send()
+            .await
+            .unwrap();
+        let status = response.status();
+        let location = response
+            .headers()
+            .get("location")
+            .map(|l| l.to_str().unwrap().to_string())
+            .unwrap_or_default();
+        (status, location, response.text().await.unwrap())
+    }
+
+    async fn create(&self, rounds: u32, extra: Value) -> Value {
+        let mut body = json!({"problem": lego(), "strategy": "exploit", "rounds": rounds,
+                              "name": "summary", "generations": 3, "seed": 7});
+        for (k, v) in extra.as_object().unwrap() {
+            body[k] = v.clone();
+        }
+        let (status, view) = self.post("/api/sessions", &body).await;
+        assert_eq!(status, StatusCode::CREATED, "{view}");
+        view
+    }
+
+    /// Records the view's open round with good times and answers the session after it.
+    async fn record(&self, view: &Value) -> Value {
+        let path = format!(
+            "/api/sessions/{}/rounds/{}/times",
+            view["id"], view["round"]
+        );
+        let (status, next) = self.post(&path, &good_times(view)).await;
+        assert_eq!(status, StatusCode::OK, "{next}");
+        next
+    }
+}
+
+fn lego() -> Value {
+    serde_json::from_str(LEGO).unwrap()
+}
+
+fn task_of_job() -> HashMap<String, String> {
+    lego()["jobs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| {
+            (
+                j["id"].as_str().unwrap().to_string(),
+                j["task"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect()
+}
+
+/// One time per job of the view's open round, in the schedule's order.
+fn good_times(view: &Value) -> Value {
+    let tasks = task_of_job();
+    let mut observations = Vec::new();
+    for (agent, jobs) in view["schedule"]["agents"].as_object().unwrap() {
+        for job in jobs.as_array().unwrap() {
+            let job = job.as_str().unwrap();
+            let duration = 40.0 + 3.0 * observations.len() as f64;
+            observations.push(json!({"agent": agent, "task": tasks[job], "job": job,
+                                     "duration": duration}));
+        }
+    }
+    json!({"version": 1, "observations": observations})
+}
+
+/// The distinct tasks `person` has done in the recorded rounds of `view`.
+fn tasks_done(view: &Value, person: &str) -> Vec<String> {
+    let mut tasks: Vec<String> = view["history"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| r["times"].as_array().unwrap().clone())
+        .filter(|t| t["agent"] == person)
+        .map(|t| t["task"].as_str().unwrap().to_string())
+        .collect();
+    tasks.sort();
+    tasks.dedup();
+    tasks
+}
+
+/// A questionnaire's fields: `person`, then `q1` to `q18` from `answers`
+/// (`None` leaves an item out).
+fn survey_fields(person: &str, answers: &[Option<&str>]) -> Vec<(String, String)> {
+    let mut fields = vec![("person".to_string(), person.to_string())];
+    for (i, a) in answers.iter().enumerate() {
+        if let Some(a) = a {
+            fields.push((format!("q{}", i + 1), a.to_string()));
+        }
+    }
+    fields
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_summary_shows_the_plots_before_and_after_the_last_round() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+    let view = server.create(2, json!({})).await;
+    let id = view["id"].as_i64().unwrap();
+    let summary = format!("/sessions/{id}/summary");
+
+    // Linked from the list and from the round page.
+    assert!(
+        server
+            .html("/")
+            .await
+            .contains(&format!("href=\"{summary}\""))
+    );
+    assert!(
+        server
+            .html(&format!("/sessions/{id}"))
+            .await
+            .contains(&format!("href=\"{summary}\""))
+    );
+
+    // Before any time: the makespan plot (round 1's expected makespan), no curves yet.
+    let html = server.html(&summary).await;
+    assert!(html.contains("aria-label=\"Observed and expected makespan\""));
+    assert!(html.contains(">makespan (seconds)</text>") && html.contains(">round</text>"));
+    assert!(html.contains("No times recorded yet"));
+    assert!(html.contains("The questionnaire comes after the last round (round 1 of 2 is open)"));
+    assert!(!html.contains("type=\"radio\""));
+
+    let view = server.record(&view).await;
+    let html = server.html(&summary).await;
+    assert!(!html.contains("No times recorded yet"));
+    // One curve plot per person and task done, each with its axis labels.
+    let mut plots = 0;
+    for person in ["alex", "sam"] {
+        let done = tasks_done(&view, person);
+        assert!(!done.is_empty(), "{person} did something in round 1");
+        for task in &done {
+            assert!(
+                html.contains(&format!("aria-label=\"{person} at {task}\"")),
+                "no plot of {person} at {task}"
+            );
+        }
+        plots += done.len();
+        assert!(html.contains(&format!("<h3>{person}</h3>")));
+    }
+    assert_eq!(
+        html.matches("aria-label=\"alex at ").count()
+            + html.matches("aria-label=\"sam at ").count(),
+        plots
+    );
+    assert_eq!(html.matches(">repetition</text>").count(), plots);
+    assert_eq!(html.matches(">duration (seconds)</text>").count(), plots);
+    assert_eq!(html.matches("<svg").count(), plots + 1);
+    // A dot per recorded human time, a dot per round's observed makespan and
+    // per round's expected one (round 2's expected is planned already).
+    let human_times = view["history"][0]["times"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|t| t["agent"] != "sawyer")
+        .count();
+    assert_eq!(html.matches("<circle").count(), human_times + 1 + 2);
+    let makespan = view["history"][0]["makespan"].as_f64().unwrap();
+    assert!(html.contains(&format!("round 1: observed {makespan:.1} s")));
+    assert!(html.contains("Not tried yet") || plots == 12);
+
+    // The last round recorded through the round page's form leads to the summary.
+    let jobs: usize = view["schedule"]["agents"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|l| l.as_array().unwrap().len())
+        .sum();
+    let fields: Vec<(String, String)> = (0..jobs).map(|i| (format!("t{i}"), "50".into())).collect();
+    let (status, location, _) = server
+        .form(&format!("/sessions/{id}/rounds/2"), &fields)
+        .await;
+    assert_eq!(status, StatusCode::SEE_OTHER);
+    assert_eq!(location, summary);
+    let round_page = server.html(&format!("/sessions/{id}")).await;
+    assert!(round_page.contains(&format!(
+        "<a href=\"{summary}\">The summary and the questionnaire</a>"
+    )));
+
+    // Finished: two rounds of makespan, and a questionnaire form per person.
+    let html = server.html(&summary).await;
+    assert!(html.contains("round 2: observed "));
+    assert!(!html.contains("comes after the last round"));
+    assert_eq!(
+        html.matches("<form method=\"post\" action=\"/sessions/")
+            .count(),
+        2
+    );
+    assert!(html.contains("name=\"person\" value=\"alex\""));
+    assert!(html.contains("name=\"person\" value=\"sam\""));
+    assert_eq!(html.matches("type=\"radio\"").count(), 2 * 18 * 7);
+    assert!(html.contains("1. The robot and I worked together fluently."));
+    assert!(
+        html.contains("<small>strongly disagree</small>")
+            && html.contains("<small>strongly agree</small>")
+    );
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_questionnaire_form_stores_and_a_bad_one_says_why_beside_the_item() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+    let view = server.create(1, json!({})).await;
+    let id = view["id"].as_i64().unwrap();
+    let form = format!("/sessions/{id}/survey");
+    let api = format!("/api/sessions/{id}/survey");
+    let good: Vec<Option<&str>> = [
+        "6", "5", "4", "2", "7", "6", "5", "4", "3", "2", "1", "7", "6", "5", "4", "3", "2", "1",
+    ]
+    .into_iter()
+    .map(Some)
+    .collect();
+
+    // Before the last round: refused as the API refuses it, nothing stored.
+    let (status, _, html) = server.form(&form, &survey_fields("alex", &good)).await;
+    assert_eq!(status, StatusCode::CONFLICT);
+    assert!(
+        html.contains("the questionnaire comes after the last round"),
+        "{html}"
+    );
+    server.record(&view).await;
+
+    // An item left out: its message beside it, the other answers kept, nothing stored.
+    let mut missing = good.clone();
+    missing[4] = None;
+    let (status, _, html) = server.form(&form, &survey_fields("alex", &missing)).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(
+        html.contains("id=\"s0-q5\">5. The schedule let each of us work at our own pace.<span class=\"error\">an answer is needed</span>"),
+        "{html}"
+    );
+    assert!(html.contains("id=\"s0-q1-6\" name=\"q1\" value=\"6\" aria-label=\"item 1: 6 agree\" aria-describedby=\"s0-q1\" checked>"));
+    assert!(html.contains("1 of the 18 statements have no valid answer"));
+    assert_eq!(server.get(&api).await, json!([]));
+
+    // An answer out of range: the API's message, beside item 13.
+    let mut high = good.clone();
+    high[12] = Some("9");
+    let (status, _, html) = server.form(&form, &survey_fields("alex", &high)).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(
+        html.contains(
+            "<span class=\"error\">answers[12] (item 13): 9 is out of range: 1 to 7</span></td>"
+        ),
+        "{html}"
+    );
+    let mut word = good.clone();
+    word[0] = Some("lots");
+    let (status, _, html) = server.form(&form, &survey_fields("alex", &word)).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(html.contains("`lots` is not a whole number from 1 to 7</span>"));
+    // Someone who is not a person of the session.
+    let (status, _, html) = server.form(&form, &survey_fields("sawyer", &good)).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(html.contains("class=\"error\">person: `sawyer` is not a person of this session"));
+    assert_eq!(server.get(&api).await, json!([]));
+
+    // A good form: stored (as the API shows it), back to the summary with the scores.
+    let (status, location, _) = server.form(&form, &survey_fields("alex", &good)).await;
+    assert_eq!(status, StatusCode::SEE_OTHER);
+    assert_eq!(location, format!("/sessions/{id}/summary#survey"));
+    let stored = server.get(&api).await;
+    let answers: Vec<i64> = good.iter().map(|a| a.unwrap().parse().unwrap()).collect();
+    assert_eq!(stored[0]["person"], "alex");
+    assert_eq!(stored[0]["answers"], json!(answers));
+    let scores = proficio::survey::score(&proficio::survey::Answers::new(answers).unwrap());
+    let html = server.html(&format!("/sessions/{id}/summary")).await;
+    assert!(
+        html.contains(&format!(
+            "<tr><td>alex</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td></tr>",
+            scores.fluency, scores.trust, scores.difficulty
+        )),
+        "{html}"
+    );
+    // Only sam's form is left.
+    assert!(!html.contains("name=\"person\" value=\"alex\""));
+    assert!(html.contains("name=\"person\" value=\"sam\""));
+    // A second questionnaire of alex is refused, and the first stays.
+    let (status, _, html) = server
+        .form(&form, &survey_fields("alex", &[Some("7"); 18]))
+        .await;
+    assert_eq!(status, StatusCode::CONFLICT);
+    assert!(html.contains("has already answered"));
+    assert_eq!(server.get(&api).await, stored);
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_a_token_the_questionnaire_form_needs_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = Config {
+        token: Some("s3cret".into()),
+        ..Config::default()
+    };
+    let server = Server::start(&dir.path().join("c.db"), config).await;
+    let body = json!({"problem": lego(), "strategy": "exploit", "rounds": 1,
+                      "generations": 3, "seed": 1});
+    let response = server
+        .client
+        .post(server.url("/api/sessions"))
+        .bearer_auth("s3cret")
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::CREATED);
+    let view: Value = response.json().await.unwrap();
+    let response = server
+        .client
+        .post(server.url("/api/sessions/1/rounds/1/times"))
+        .bearer_auth("s3cret")
+        .json(&good_times(&view))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    let html = server.html("/sessions/1/summary").await;
+    assert_eq!(html.matches("name=\"token\"").count(), 2, "one per form");
+    let mut fields = survey_fields("alex", &[Some("4"); 18]);
+    let (status, _, _) = server.form("/sessions/1/survey", &fields).await;
+    assert_eq!(status, StatusCode::UNAUTHORIZED);
+    assert_eq!(server.get("/api/sessions/1/survey").await, json!([]));
+    fields.push(("token".into(), "s3cret".into()));
+    let (status, _, _) = server.form("/sessions/1/survey", &fields).await;
+    assert_eq!(status, StatusCode::SEE_OTHER);
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questionnaire() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(
+        &dir.path().join("c.db"),
+        Config {
+            time_limit: 0.5,
+            ..Config::default()
+        },
+    )
+    .await;
+    let hostile = "<script>alert(\"x\")</script>&'";
+    let escaped = "&lt;script&gt;alert(&quot;x&quot;)&lt;/script&gt;&amp;&#39;";
+    let form = |people: &str| {
+        reqwest::multipart::Form::new()
+            .text("name", "named")
+            .text("source", "lego")
+            .text("people", people.to_string())
+            .text("strategy", "exploit")
+            .text("rounds", "1")
+    };
+    // Bad names: the library's message on the form, nothing created.
+    for (people, says) in [
+        (
+            "ana",
+            "people: 1 name(s) for the problem&#39;s 2 people (alex, sam)",
+        ),
+        ("ana, ana", "people[1]: two agents would be called `ana`"),
+        ("ana, ", "people[1]: a name must not be empty"),
+        (
+            "ana, sawyer",
+            "people[1]: two agents would be called `sawyer`",
+        ),
+    ] {
+        let response = server
+            .client
+            .post(server.url("/sessions"))
+            .multipart(form(people))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(
+            response.status(),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "{people}"
+        );
+        let html = response.text().await.unwrap();
+        assert!(
+            html.contains(says),
+            "`{people}`: expected `{says}` in {html}"
+        );
+    }
+    assert_eq!(server.get("/api/sessions").await, json!([]));
+
+    // The form's names, the hostile one first: every reference is renamed.
+    let response = server
+        .client
+        .post(server.url("/sessions"))
+        .multipart(form(&format!(" {hostile} , Bo")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    let view = server.get("/api/sessions/1").await;
+    let agents: Vec<&String> = view["schedule"]["agents"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .collect();
+    assert!(agents.contains(&&hostile.to_string()), "{agents:?}");
+    assert!(agents.iter().all(|a| *a != "alex" && *a != "sam"));
+    let html = server.html("/sessions/1").await;
+    assert!(
+        !html.contains("<script>"),
+        "the round page shows a name unescaped"
+    );
+    assert!(
+        html.contains(escaped),
+        "the round page does not show the name"
+    );
+    let view = server.record(&view).await;
+    let html = server.html("/sessions/1/summary").await;
+    assert!(!html.contains("<script>"));
+    assert!(html.contains(&format!("<h3>{escaped}</h3>")));
+    assert!(html.contains(&format!("aria-label=\"{escaped} at ")));
+    assert!(html.contains(&format!("name=\"person\" value=\"{escaped}\"")));
+    assert!(html.contains("name=\"person\" value=\"Bo\""));
+    // The questionnaire takes the new name (the form sends it back unescaped).
+    let (status, _, _) = server
+        .form(
+            "/sessions/1/survey",
+            &survey_fields(hostile, &[Some("3"); 18]),
+        )
+        .await;
+    assert_eq!(status, StatusCode::SEE_OTHER);
+    let stored = server.get("/api/sessions/1/survey").await;
+    assert_eq!(stored[0]["person"], hostile);
+    let html = server.html("/sessions/1/summary").await;
+    assert!(!html.contains("<script>"));
+    assert!(html.contains(&format!("<tr><td>{escaped}</td>")));
+    assert!(tasks_done(&view, "Bo").len() + tasks_done(&view, hostile).len() >= 2);
+
+    // The JSON API takes the names too.
+    let (status, named) = server
+        .post(
+            "/api/sessions",
+            &json!({"problem": lego(), "strategy": "exploit", "rounds": 1,
+                    "people": ["Ana", "Bo"], "generations": 3, "seed": 2}),
+        )
+        .await;
+    assert_eq!(status, StatusCode::CREATED, "{named}");
+    let mut keys: Vec<&String> = named["schedule"]["agents"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .collect();
+    keys.sort();
+    assert_eq!(keys, ["Ana", "Bo", "sawyer"]);
+    server.stop().await;
+}
