@@ -47,7 +47,8 @@ struct Draft {
 /// The styles only this page needs (the page's own style sheet is shared).
 const SUMMARY_STYLE: &str = "<style>.plots{display:grid;grid-template-columns:repeat(auto-fill,minmax(19rem,1fr));gap:1rem}\
 .plots figure{margin:0}.plots figcaption{font-size:.95rem;color:#333}\
-.survey td,.survey th{text-align:center}.survey td.item{text-align:left;max-width:24rem}\
+.survey td,.survey th{text-align:center;padding:.3rem .2rem}.survey td.item{text-align:left;min-width:10rem;max-width:26rem}\
+.survey .error{display:block;margin-left:0}.survey tr.invalid{background:#fdecee}\
 .survey input[type=radio]{width:1.6rem;height:1.6rem}.survey th small{display:block;font-weight:normal}\
 fieldset{border:1px solid #ccc;margin:1rem 0}.wide{max-width:46rem}</style>";
 
@@ -321,7 +322,12 @@ fn survey_form(state: &AppState, id: i64, n: usize, person: &str, draft: Option<
             .unwrap_or_default();
         let _ = write!(
             form,
-            "<tr><td class=\"item\" id=\"s{n}-q{k}\">{k}. {text}{error}</td>",
+            "<tr{row}><td class=\"item\" id=\"s{n}-q{k}\">{k}. {text}{error}</td>",
+            row = if error.is_empty() {
+                ""
+            } else {
+                " class=\"invalid\""
+            },
             k = item.number,
             text = escape(item.text),
         );
