@@ -61,10 +61,16 @@ label{display:block;margin:.5rem 0}input,select,button{font-size:1.1rem;padding:
 svg{max-width:100%;height:auto}";
 
 fn page(title: &str, body: &str) -> String {
+    styled_page(title, "", body)
+}
+
+/// A page with `extra` style rules after the shared ones (for rules only one
+/// page needs).
+fn styled_page(title: &str, extra: &str, body: &str) -> String {
     format!(
         "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\">\
          <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\
-         <title>{}</title><style>{STYLE}</style></head><body>{body}</body></html>",
+         <title>{}</title><style>{STYLE}{extra}</style></head><body>{body}</body></html>",
         escape(title)
     )
 }

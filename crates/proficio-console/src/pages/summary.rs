@@ -19,7 +19,7 @@ use proficio::online::session::SkillProgress;
 use proficio::survey::{ANSWER_RANGE, ITEM_COUNT, ITEMS};
 
 use super::plot::{BLUE, Chart, ORANGE};
-use super::{error_page, escape, load_by_path, page, plot::Mark, token_field};
+use super::{error_page, escape, load_by_path, plot::Mark, styled_page, token_field};
 use crate::api::{self, SessionSummary, SurveyRequest, SurveyView, form_authorized, session_id};
 use crate::store::StoredSession;
 use crate::{ApiError, AppState, blocking};
@@ -45,12 +45,12 @@ struct Draft {
 }
 
 /// The styles only this page needs (the page's own style sheet is shared).
-const SUMMARY_STYLE: &str = "<style>.plots{display:grid;grid-template-columns:repeat(auto-fill,minmax(19rem,1fr));gap:1rem}\
+const SUMMARY_STYLE: &str = ".plots{display:grid;grid-template-columns:repeat(auto-fill,minmax(19rem,1fr));gap:1rem}\
 .plots figure{margin:0}.plots figcaption{font-size:.95rem;color:#333}\
 .survey td,.survey th{text-align:center;padding:.3rem .2rem}.survey td.item{text-align:left;min-width:10rem;max-width:26rem}\
 .survey .error{display:block;margin-left:0}.survey tr.invalid{background:#fdecee}\
 .survey input[type=radio]{width:1.6rem;height:1.6rem}.survey th small{display:block;font-weight:normal}\
-fieldset{border:1px solid #ccc;margin:1rem 0}.wide{max-width:46rem}</style>";
+fieldset{border:1px solid #ccc;margin:1rem 0}.wide{max-width:46rem}";
 
 fn title_of(stored: &StoredSession) -> String {
     if stored.name.is_empty() {
@@ -192,6 +192,10 @@ fn curves_html(session: &Session) -> String {
          the session's current estimate of their curve (the shaded band one standard deviation either \
          side), the dots their recorded times.</p>",
     );
+    if api::people(session).is_empty() {
+        body.push_str("<p>This problem has no people (human agents).</p>");
+        return body;
+    }
     if progress.iter().all(|p| p.observed.is_empty()) {
         body.push_str("<p>No times recorded yet: the curves appear after round 1.</p>");
         return body;
@@ -285,7 +289,9 @@ fn survey_html(
              and 13 reversed; difficulty is higher when the work was harder.</p>",
         );
     }
-    if waiting.is_empty() {
+    if api::people(session).is_empty() {
+        body.push_str("<p>This problem has no people to ask.</p>");
+    } else if waiting.is_empty() {
         body.push_str("<p>Everyone has answered the questionnaire.</p>");
     }
     for (n, person) in waiting.iter().enumerate() {
@@ -374,7 +380,7 @@ fn summary_html(
         )
     };
     let mut body = format!(
-        "{SUMMARY_STYLE}<p><a href=\"/\">Sessions</a> · <a href=\"/sessions/{id}\">Round page</a></p>\
+        "<p><a href=\"/\">Sessions</a> · <a href=\"/sessions/{id}\">Round page</a></p>\
          <h1>{}</h1><p>Strategy {}{}; {status}. <a href=\"/api/sessions/{id}/export.csv\">Export (study CSV)</a> · \
          <a href=\"/api/sessions/{id}/survey.csv\">Questionnaires (CSV)</a></p>\
          <h2 id=\"makespan\">Makespan by round</h2><div class=\"wide\">{}</div>",
@@ -386,7 +392,7 @@ fn summary_html(
     );
     body.push_str(&curves_html(session));
     body.push_str(&survey_html(state, stored, session, surveys, draft));
-    page(&title, &body)
+    styled_page(&title, SUMMARY_STYLE, &body)
 }
 
 /// `GET /sessions/{id}/summary`.
@@ -524,5 +530,78 @@ pub async fn survey_form_post(
         )
             .into_response(),
         Err(e) => error_page(e),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proficio::LearningCurve;
+    use proficio::online::session::ObservedRepetition;
+
+    fn progress(observed: &[f64]) -> SkillProgress {
+        SkillProgress {
+            agent: "a<b".into(),
+            task: "build-car".into(),
+            curve: LearningCurve {
+                c: 60.0,
+                k: 40.0,
+                beta: 0.5,
+            },
+            sd: 5.0,
+            practice_before: 1,
+            observed: observed
+                .iter()
+                .enumerate()
+                .map(|(i, &d)| ObservedRepetition {
+                    repetition: 2 + i as u32,
+                    round: 1,
+                    duration: d,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn a_curve_plot_has_the_estimate_a_band_and_a_dot_per_time() {
+        let svg = curve_svg(&progress(&[90.0, 80.0, 75.0]));
+        assert_eq!(svg.matches("<polyline").count(), 1);
+        assert_eq!(svg.matches("<polygon").count(), 1);
+        assert_eq!(svg.matches("<circle").count(), 3);
+        assert!(svg.contains("aria-label=\"a&lt;b at build-car\""));
+        assert!(svg.contains("<title>repetition 4 (round 1): 75.0 s</title>"));
+        // The line starts at repetition 1 (no practice: c + k) and ends at the last time.
+        let line = svg.split("<polyline points=\"").nth(1).unwrap();
+        let points: Vec<&str> = line[..line.find('"').unwrap()].split(' ').collect();
+        assert_eq!(points.len(), 4 * 3 + 1, "repetitions 1 to 4 in quarters");
+    }
+
+    #[test]
+    fn api_messages_find_their_item() {
+        assert_eq!(
+            answer_of("answers[12] (item 13): 9 is out of range"),
+            Some(12)
+        );
+        assert_eq!(answer_of("person: `x` is not a person"), None);
+        let fields = vec![
+            ("q1".to_string(), " 7 ".to_string()),
+            ("q2".into(), "x".into()),
+        ];
+        let (values, errors, answers) = read_answers(&fields);
+        assert_eq!(
+            (values[0].as_str(), answers[0], errors[0].clone()),
+            ("7", 7, None)
+        );
+        assert!(
+            errors[1]
+                .as_deref()
+                .unwrap()
+                .contains("`x` is not a whole number")
+        );
+        assert_eq!(errors[2].as_deref(), Some("an answer is needed"));
+        assert_eq!(
+            errors.iter().filter(|e| e.is_some()).count(),
+            ITEM_COUNT - 1
+        );
     }
 }
