@@ -115,6 +115,10 @@ impl Server {
     }
 }
 
+fn id_of_view(view: &Value) -> i64 {
+    view["id"].as_i64().unwrap()
+}
+
 fn lego() -> Value {
     serde_json::from_str(LEGO).unwrap()
 }
@@ -161,6 +165,19 @@ fn tasks_done(view: &Value, person: &str) -> Vec<String> {
     tasks.sort();
     tasks.dedup();
     tasks
+}
+
+/// The agent ids of stored session `id`'s round template, in file order.
+fn template_agents(db: &Path, id: i64) -> Vec<String> {
+    let stored = SqliteStore::open(db).unwrap().get(id).unwrap().unwrap();
+    let session = proficio::online::Session::from_json(&stored.document).unwrap();
+    session
+        .file()
+        .template
+        .agents
+        .iter()
+        .map(|a| a.id.clone())
+        .collect()
 }
 
 /// A questionnaire's fields: `person`, then `q1` to `q18` from `answers`
@@ -414,8 +431,9 @@ async fn with_a_token_the_questionnaire_form_needs_it() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questionnaire() {
     let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("c.db");
     let server = Server::start(
-        &dir.path().join("c.db"),
+        &db,
         Config {
             time_limit: 0.5,
             ..Config::default()
@@ -474,14 +492,20 @@ async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questio
         .await
         .unwrap();
     assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(template_agents(&db, 1), [hostile, "Bo", "sawyer"]);
     let view = server.get("/api/sessions/1").await;
+    // The schedule names only the new ids (an agent without jobs is left out of it).
     let agents: Vec<&String> = view["schedule"]["agents"]
         .as_object()
         .unwrap()
         .keys()
         .collect();
-    assert!(agents.contains(&&hostile.to_string()), "{agents:?}");
-    assert!(agents.iter().all(|a| *a != "alex" && *a != "sam"));
+    assert!(
+        agents
+            .iter()
+            .all(|a| [hostile, "Bo", "sawyer"].contains(&a.as_str())),
+        "{agents:?}"
+    );
     let html = server.html("/sessions/1").await;
     assert!(
         !html.contains("<script>"),
@@ -513,6 +537,26 @@ async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questio
     assert!(html.contains(&format!("<tr><td>{escaped}</td>")));
     assert!(tasks_done(&view, "Bo").len() + tasks_done(&view, hostile).len() >= 2);
 
+    // An uploaded problem's people are renamed in the same way.
+    let upload = reqwest::multipart::Form::new()
+        .text("source", "upload")
+        .text("people", "Cy, Di")
+        .text("strategy", "exploit")
+        .text("rounds", "1")
+        .part(
+            "problem",
+            reqwest::multipart::Part::text(LEGO).file_name("p.json"),
+        );
+    let response = server
+        .client
+        .post(server.url("/sessions"))
+        .multipart(upload)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(template_agents(&db, 2), ["Cy", "Di", "sawyer"]);
+
     // The JSON API takes the names too.
     let (status, named) = server
         .post(
@@ -522,12 +566,9 @@ async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questio
         )
         .await;
     assert_eq!(status, StatusCode::CREATED, "{named}");
-    let mut keys: Vec<&String> = named["schedule"]["agents"]
-        .as_object()
-        .unwrap()
-        .keys()
-        .collect();
-    keys.sort();
-    assert_eq!(keys, ["Ana", "Bo", "sawyer"]);
+    assert_eq!(
+        template_agents(&db, id_of_view(&named)),
+        ["Ana", "Bo", "sawyer"]
+    );
     server.stop().await;
 }
