@@ -11,6 +11,10 @@
 //! simulated sessions) release the interpreter lock, so Python threads run
 //! them in parallel.
 
+// A Python function takes its options as keyword arguments, one per command-line
+// option, so long parameter lists are the interface here, not a smell.
+#![allow(clippy::too_many_arguments)]
+
 use std::path::Path;
 
 use proficio::evaluation::{self, EvaluateOptions};
@@ -410,7 +414,6 @@ fn montecarlo_makespans(
 /// result for the same seed and generations).
 #[pyfunction]
 #[pyo3(signature = (problem, lambda_ = 0.0, time_limit = 10.0, generations = None, seed = 0, start = None, pin = Vec::new(), population = 24, makespan = "bound", risk_allocation = "uniform"))]
-#[allow(clippy::too_many_arguments)]
 fn solve(
     py: Python<'_>,
     problem: &Problem,
@@ -563,7 +566,6 @@ fn generate(
 
 /// The session settings from keyword arguments, checked as the command line
 /// checks its options.
-#[allow(clippy::too_many_arguments)]
 fn session_config(
     strategy: Strategy,
     rounds: u32,
@@ -671,7 +673,6 @@ impl Session {
     /// Starts a session on a round template and plans round 1.
     #[new]
     #[pyo3(signature = (problem, strategy = None, rounds = 5, seed = 0, generations = DEFAULT_GENERATIONS, population = DEFAULT_POPULATION, time_limit = None, estimator = "posterior", person_effect = "generator", name = None))]
-    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         problem: &Problem,
@@ -836,7 +837,6 @@ impl Session {
 /// around the problem's priors performs every round.
 #[pyfunction]
 #[pyo3(signature = (problem, strategy = "exploit", rounds = 5, seed = 0, generations = DEFAULT_GENERATIONS, population = DEFAULT_POPULATION, time_limit = None, estimator = "posterior", person_effect = "generator", spread = 1.0, shared = 0.7, replan = false))]
-#[allow(clippy::too_many_arguments)]
 fn simulate(
     py: Python<'_>,
     problem: &Problem,

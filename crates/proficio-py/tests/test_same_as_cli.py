@@ -1,0 +1,111 @@
+"""The package gives exactly the command line's output on the bundled example."""
+
+import json
+
+import numpy as np
+import pytest
+
+import proficio
+
+
+def cli_json(cli, *args):
+    status, out, err = cli(*args)
+    assert status == 0, err
+    return json.loads(out)
+
+
+@pytest.mark.parametrize("method", ["bound", "grid-bound", "clark", "montecarlo"])
+def test_evaluate_is_the_cli_evaluation(cli, examples, method):
+    problem = proficio.Problem.from_file(str(examples / "lego-cell.json"))
+    schedule = proficio.Schedule.from_file(str(examples / "lego-cell.schedule.json"))
+    ours = proficio.evaluate(problem, schedule, method=method, samples=20000, seed=4)
+    theirs = cli_json(
+        cli, "evaluate", examples / "lego-cell.json", examples / "lego-cell.schedule.json",
+        "--method", method, "--samples", 20000, "--seed", 4,
+    )
+    assert ours == theirs
+
+
+def test_montecarlo_makespans_are_the_evaluators_samples(examples):
+    problem = proficio.Problem.from_file(str(examples / "lego-cell.json"))
+    schedule = proficio.Schedule.from_file(str(examples / "lego-cell.schedule.json"))
+    samples = proficio.montecarlo_makespans(problem, schedule, samples=20000, seed=4)
+    assert isinstance(samples, np.ndarray) and samples.shape == (20000,)
+    assert np.array_equal(samples, proficio.montecarlo_makespans(problem, schedule, 20000, 4))
+    evaluation = proficio.evaluate(problem, schedule, method="montecarlo", samples=20000, seed=4)
+    # The evaluator's mean is the mean of these very samples.
+    assert samples.mean() == pytest.approx(evaluation["makespan"]["mean"], rel=1e-12)
+
+
+def test_solve_with_generations_is_the_cli_schedule(cli, examples):
+    problem = proficio.Problem.from_file(str(examples / "lego-cell.json"))
+    ours = proficio.solve(problem, generations=25, seed=3)
+    theirs = cli_json(
+        cli, "solve", examples / "lego-cell.json", "--generations", 25, "--seed", 3, "--quiet"
+    )
+    assert json.loads(ours.to_json()) == theirs
+
+
+def test_solve_from_a_start_file_is_the_cli_schedule(cli, examples, tmp_path):
+    problem = proficio.Problem.from_file(str(examples / "lego-cell.json"))
+    start = tmp_path / "start.json"
+    start.write_text(proficio.solve(problem, generations=5, seed=1).to_json())
+    ours = proficio.solve(
+        problem, generations=10, seed=3, lambda_=20.0,
+        start=proficio.Schedule.from_file(str(start)), pin=["build-car#1"],
+    )
+    theirs = cli_json(
+        cli, "solve", examples / "lego-cell.json", "--generations", 10, "--seed", 3, "--quiet",
+        "--start", start, "--pin", "build-car#1", "--lambda", 20,
+    )
+    assert json.loads(ours.to_json()) == theirs
+    assert "build-car#1" in ours.pinned
+
+
+@pytest.mark.parametrize("estimator", ["posterior", "map", "kalman"])
+def test_update_is_the_cli_update(cli, examples, estimator):
+    problem = proficio.Problem.from_file(str(examples / "lego-cell.json"))
+    observations = proficio.Observations.from_file(str(examples / "lego-cell.observations.json"))
+    ours = proficio.update(problem, observations, estimator=estimator)
+    theirs = cli_json(
+        cli, "update", examples / "lego-cell.json", examples / "lego-cell.observations.json",
+        "--estimator", estimator,
+    )
+    assert ours.to_dict() == theirs
+
+
+def test_simulate_is_the_cli_trace(cli, examples):
+    problem = proficio.Problem.from_file(str(examples / "lego-cell.json"))
+    ours = proficio.simulate(
+        problem, strategy="explore-exploit", rounds=3, seed=5, generations=30
+    )
+    theirs = cli_json(
+        cli, "simulate", examples / "lego-cell.json", "--json", "--strategy", "explore-exploit",
+        "--rounds", 3, "--seed", 5, "--generations", 30,
+    )
+    assert ours == theirs
+
+
+def test_prior_and_generate_are_the_cli_outputs(cli, examples):
+    ours = proficio.prior(str(examples / "lego-pilot.csv"), "newcomer", bootstrap=20, seed=2)
+    theirs = cli_json(
+        cli, "prior", examples / "lego-pilot.csv", "--agent", "newcomer", "--bootstrap", 20,
+        "--seed", 2,
+    )
+    assert ours == theirs
+    ours = proficio.generate(jobs=30, agents=4, seed=7)
+    theirs = cli_json(cli, "generate", "--jobs", 30, "--agents", 4, "--seed", 7)
+    assert ours.to_dict() == theirs
+
+
+def test_files_round_trip_and_show_plain_values(examples):
+    problem = proficio.Problem.from_file(str(examples / "lego-cell.json"))
+    assert problem.people == ["alex", "sam"]
+    assert {a["id"] for a in problem.agents} == {"alex", "sam", "sawyer"}
+    assert len(problem.jobs) == 12
+    again = proficio.Problem.from_json(problem.to_json())
+    assert again.to_dict() == problem.to_dict()
+    schedule = proficio.Schedule.from_file(str(examples / "lego-cell.schedule.json"))
+    assert sum(len(jobs) for jobs in schedule.agents.values()) == 12
+    observations = proficio.Observations.from_file(str(examples / "lego-cell.observations.json"))
+    assert len(observations) == len(observations.observations) > 0
