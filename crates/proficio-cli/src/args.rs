@@ -102,16 +102,19 @@ pub enum Command {
     #[command(subcommand)]
     Study(StudyCommand),
     /// The operator console: sessions of real people through a web page and a
-    /// JSON API, kept in an SQLite database.
+    /// JSON API, kept in an SQLite file or a PostgreSQL database.
     Serve(ServeArgs),
 }
 
 /// `proficio serve`.
 #[derive(Debug, Args)]
 pub struct ServeArgs {
-    /// The SQLite database file (created if missing).
-    #[arg(long, default_value = "proficio.db")]
-    pub db: std::path::PathBuf,
+    /// Where sessions are kept: a PostgreSQL URL (`postgres://USER:PASSWORD@HOST:PORT/DB`
+    /// or `postgresql://...`, plain connections without TLS, for a database on this machine
+    /// or the lab's network; several consoles may share it), or else the path of an SQLite
+    /// file (created if missing).
+    #[arg(long, default_value = "proficio.db", value_name = "PATH|URL")]
+    pub db: String,
     /// The address to listen on; one beyond this machine needs `--token`.
     #[arg(long, default_value = "127.0.0.1:8080")]
     pub addr: std::net::SocketAddr,

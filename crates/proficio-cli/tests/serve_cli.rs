@@ -1,5 +1,8 @@
-//! `proficio serve` as a process: the address check, and a kill in the middle
-//! of a session followed by a restart on the same database.
+//! `proficio serve` as a process: the address check, the store's start-up
+//! errors, and a kill in the middle of a session followed by a restart on the
+//! same database, on SQLite and on PostgreSQL (a fresh database on the server
+//! of `PROFICIO_TEST_POSTGRES`; skipped without it unless
+//! `PROFICIO_REQUIRE_POSTGRES` is set).
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
@@ -11,7 +14,7 @@ const LEGO: &str = include_str!("../../../examples/lego-cell.json");
 
 /// Starts the console on a free loopback port; returns it and its address
 /// (read from the line it prints when listening).
-fn start(db: &std::path::Path) -> (Child, String) {
+fn start(db: &str) -> (Child, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_proficio"))
         .args(["serve", "--addr", "127.0.0.1:0", "--db"])
         .arg(db)
@@ -73,10 +76,22 @@ fn times(view: &Value) -> Value {
 }
 
 #[test]
-fn a_killed_console_restarts_with_everything_committed() {
+fn a_killed_console_restarts_with_everything_committed_sqlite() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("console.db");
-    let (mut server, addr) = start(&db);
+    killed_and_restarted(db.to_str().expect("a UTF-8 temporary path"));
+}
+
+#[test]
+fn a_killed_console_restarts_with_everything_committed_postgres() {
+    let test = "a_killed_console_restarts_with_everything_committed_postgres";
+    if let Some(db) = proficio_console::store::ScratchDatabase::for_test(test) {
+        killed_and_restarted(db.url());
+    }
+}
+
+fn killed_and_restarted(db: &str) {
+    let (mut server, addr) = start(db);
     let problem: Value = serde_json::from_str(LEGO).unwrap();
     let create = json!({"problem": problem, "strategy": "exploit", "rounds": 3, "generations": 3});
     let (status, view) = request(&addr, "POST", "/api/sessions", Some(&create));
@@ -87,7 +102,7 @@ fn a_killed_console_restarts_with_everything_committed() {
     server.kill().unwrap(); // SIGKILL: no shutdown, no flush beyond what was committed
     server.wait().unwrap();
 
-    let (mut server, addr) = start(&db);
+    let (mut server, addr) = start(db);
     let (status, got) = request(&addr, "GET", "/api/sessions/1", None);
     assert_eq!(status, 200);
     assert_eq!(got, second);
@@ -114,4 +129,29 @@ fn serve_refuses_an_open_address_without_a_token() {
     assert_eq!(output.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("without --token"), "{stderr}");
+}
+
+#[test]
+fn serve_names_an_unreachable_database_without_its_password() {
+    // Nothing listens on port 1 of loopback: the connection is refused at once.
+    let output = Command::new(env!("CARGO_BIN_EXE_proficio"))
+        .args([
+            "serve",
+            "--addr",
+            "127.0.0.1:0",
+            "--db",
+            "postgresql://ann:s3cret@127.0.0.1:1/proficio",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains(
+            "cannot connect to PostgreSQL at postgresql://ann:***@127.0.0.1:1/proficio: \
+             error connecting to server"
+        ),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("s3cret"), "{stderr}");
 }

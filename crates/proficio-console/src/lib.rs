@@ -14,7 +14,6 @@ pub mod pages;
 pub mod store;
 
 use std::net::SocketAddr;
-use std::path::PathBuf;
 use std::sync::Arc;
 
 use axum::Router;
@@ -23,7 +22,7 @@ use axum::http::{HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use proficio::InputError;
 
-use crate::store::{SqliteStore, Store, StoreError};
+use crate::store::{Store, StoreError};
 
 /// The largest request body accepted, bytes.
 pub const MAX_BODY: usize = 1 << 20;
@@ -186,8 +185,9 @@ pub fn check_bind(addr: SocketAddr, token: Option<&str>) -> Result<(), String> {
 /// How `proficio serve` starts the console.
 #[derive(Clone, Debug)]
 pub struct ServeOptions {
-    /// The SQLite database file.
-    pub db: PathBuf,
+    /// The store: a `postgres://` or `postgresql://` URL, or the path of an
+    /// SQLite file ([`store::open`]).
+    pub db: String,
     /// The address to listen on.
     pub addr: SocketAddr,
     /// The write token.
@@ -196,32 +196,49 @@ pub struct ServeOptions {
     pub time_limit: f64,
 }
 
+/// Why [`run`] stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    /// The options cannot be used, or the store they name cannot be opened
+    /// (`proficio serve` exits with status 2).
+    #[error("{0}")]
+    Setup(String),
+    /// Listening or serving failed (status 1).
+    #[error("{0}")]
+    Serve(String),
+}
+
 /// Opens the store, listens and serves until Ctrl-C (blocking; builds its own runtime).
-pub fn run(options: ServeOptions) -> Result<(), String> {
-    check_bind(options.addr, options.token.as_deref())?;
+pub fn run(options: ServeOptions) -> Result<(), ServeError> {
+    check_bind(options.addr, options.token.as_deref()).map_err(ServeError::Setup)?;
     if !(options.time_limit.is_finite() && options.time_limit > 0.0) {
-        return Err(format!(
+        return Err(ServeError::Setup(format!(
             "--time-limit must be a positive number of seconds, found {}",
             options.time_limit
-        ));
+        )));
     }
-    let store =
-        SqliteStore::open(&options.db).map_err(|e| format!("{}: {}", options.db.display(), e.0))?;
+    // Opened before the runtime exists: the PostgreSQL client blocks, which
+    // is not allowed on an async thread.
+    let store = store::open(&options.db).map_err(|e| ServeError::Setup(e.0))?;
+    let shown = if store::is_postgres(&options.db) {
+        store::redact(&options.db)
+    } else {
+        options.db.clone()
+    };
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| ServeError::Serve(e.to_string()))?;
     runtime.block_on(async move {
         let listener = tokio::net::TcpListener::bind(options.addr)
             .await
-            .map_err(|e| format!("cannot listen on {}: {e}", options.addr))?;
-        let local = listener.local_addr().map_err(|e| e.to_string())?;
-        eprintln!(
-            "proficio: console at http://{local}/ (sessions in {})",
-            options.db.display()
-        );
+            .map_err(|e| ServeError::Serve(format!("cannot listen on {}: {e}", options.addr)))?;
+        let local = listener
+            .local_addr()
+            .map_err(|e| ServeError::Serve(e.to_string()))?;
+        eprintln!("proficio: console at http://{local}/ (sessions in {shown})");
         let app = app(
-            Arc::new(store),
+            store,
             Config {
                 token: options.token,
                 time_limit: options.time_limit,
@@ -232,7 +249,7 @@ pub fn run(options: ServeOptions) -> Result<(), String> {
                 let _ = tokio::signal::ctrl_c().await;
             })
             .await
-            .map_err(|e| e.to_string())
+            .map_err(|e| ServeError::Serve(e.to_string()))
     })
 }
 

@@ -2,19 +2,98 @@
 //! a temporary database, requests over HTTP.
 
 use std::collections::HashMap;
-use std::path::Path;
 use std::sync::Arc;
 
-use proficio_console::store::{SqliteStore, Store};
+use proficio_console::store::{self, ScratchDatabase, Store};
 use proficio_console::{Config, MAX_BODY, app};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
 const LEGO: &str = include_str!("../../../examples/lego-cell.json");
 
-/// The store under test (a PostgreSQL backend would be one more arm here).
-fn open_store(path: &Path) -> Arc<dyn Store> {
-    Arc::new(SqliteStore::open(path).expect("the store opens"))
+/// Every test below runs twice, on each store: `sqlite::NAME` on a
+/// temporary SQLite file, `postgres::NAME` on a fresh database of the
+/// PostgreSQL server whose admin URL is in `PROFICIO_TEST_POSTGRES` (skipped
+/// without it, failed without it when `PROFICIO_REQUIRE_POSTGRES` is set).
+macro_rules! on_both_stores {
+    ($($test:ident),* $(,)?) => {
+        mod sqlite {
+            $(
+                #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+                async fn $test() {
+                    super::$test(super::Db::sqlite()).await;
+                }
+            )*
+        }
+        mod postgres {
+            $(
+                #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+                async fn $test() {
+                    if let Some(db) = super::Db::postgres(stringify!($test)) {
+                        super::$test(db).await;
+                    }
+                }
+            )*
+        }
+    };
+}
+
+on_both_stores!(
+    a_five_round_session_runs_to_the_end_and_exports,
+    random_strategy_is_drawn_seeded_and_recorded,
+    stale_and_repeated_submissions_are_refused_and_change_nothing,
+    bad_bodies_are_clear_errors_and_store_nothing,
+    a_restart_on_the_same_database_loses_nothing_committed,
+    fifty_concurrent_clients_each_run_a_session,
+    with_a_token_every_write_needs_it,
+    pages_escape_a_hostile_name_and_record_a_round_from_the_form,
+    the_create_form_takes_the_bundled_cell_or_an_upload,
+    every_session_carries_the_servers_search_time_limit,
+    the_questionnaire_is_taken_once_per_person_after_the_last_round,
+);
+
+/// Where a test's sessions are kept; dropped (file or database) with it.
+enum Db {
+    Sqlite(tempfile::TempDir),
+    Postgres(ScratchDatabase),
+}
+
+impl Db {
+    fn sqlite() -> Db {
+        Db::Sqlite(tempfile::tempdir().unwrap())
+    }
+
+    fn postgres(test: &str) -> Option<Db> {
+        ScratchDatabase::for_test(test).map(Db::Postgres)
+    }
+
+    /// What `proficio serve --db` would be given.
+    fn spec(&self) -> String {
+        match self {
+            Db::Sqlite(dir) => dir.path().join("c.db").to_string_lossy().into_owned(),
+            Db::Postgres(db) => db.url().to_string(),
+        }
+    }
+}
+
+/// Runs `work` with a store of its own on `db`, off the async threads (the
+/// PostgreSQL client blocks), and drops the store there too.
+async fn with_store<T: Send + 'static>(
+    db: &Db,
+    work: impl FnOnce(&dyn Store) -> T + Send + 'static,
+) -> T {
+    let spec = db.spec();
+    tokio::task::spawn_blocking(move || work(&*store::open(&spec).expect("the store opens")))
+        .await
+        .unwrap()
+}
+
+/// The store under test, opened as `proficio serve` opens it.
+async fn open_store(db: &Db) -> Arc<dyn Store> {
+    let spec = db.spec();
+    tokio::task::spawn_blocking(move || store::open(&spec).expect("the store opens"))
+        .await
+        .unwrap()
 }
 
 struct Server {
@@ -24,10 +103,10 @@ struct Server {
 }
 
 impl Server {
-    async fn start(db: &Path, config: Config) -> Server {
+    async fn start(db: &Db, config: Config) -> Server {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
         let base = format!("http://{}", listener.local_addr().unwrap());
-        let app = app(open_store(db), config);
+        let app = app(open_store(db).await, config);
         let task = tokio::spawn(async move {
             axum::serve(listener, app).await.unwrap();
         });
@@ -134,10 +213,8 @@ async fn record(server: &Server, view: &Value) -> (StatusCode, Value) {
     server.post(&path, &good_times(view)).await
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_five_round_session_runs_to_the_end_and_exports() {
-    let dir = tempfile::tempdir().unwrap();
-    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+async fn a_five_round_session_runs_to_the_end_and_exports(db: Db) {
+    let server = Server::start(&db, Config::default()).await;
     let mut view = server.create("pilot <1>", "explore-exploit", 5).await;
     assert_eq!(view["round"], 1);
     assert_eq!(view["strategy"], "explore-exploit");
@@ -211,10 +288,8 @@ async fn a_five_round_session_runs_to_the_end_and_exports() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn random_strategy_is_drawn_seeded_and_recorded() {
-    let dir = tempfile::tempdir().unwrap();
-    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+async fn random_strategy_is_drawn_seeded_and_recorded(db: Db) {
+    let server = Server::start(&db, Config::default()).await;
     let a = server.create("a", "random", 2).await;
     let b = server.create("b", "random", 2).await;
     assert_eq!(a["drawn"], true);
@@ -232,10 +307,8 @@ async fn random_strategy_is_drawn_seeded_and_recorded() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn stale_and_repeated_submissions_are_refused_and_change_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+async fn stale_and_repeated_submissions_are_refused_and_change_nothing(db: Db) {
+    let server = Server::start(&db, Config::default()).await;
     let first = server.create("s", "exploit", 5).await;
     let id = id_of(&first);
     let (status, second) = record(&server, &first).await;
@@ -284,10 +357,8 @@ async fn stale_and_repeated_submissions_are_refused_and_change_nothing() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn bad_bodies_are_clear_errors_and_store_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+async fn bad_bodies_are_clear_errors_and_store_nothing(db: Db) {
+    let server = Server::start(&db, Config::default()).await;
     let view = server.create("b", "exploit", 3).await;
     let id = id_of(&view);
     let path = format!("/api/sessions/{id}/rounds/1/times");
@@ -410,10 +481,7 @@ async fn bad_bodies_are_clear_errors_and_store_nothing() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_restart_on_the_same_database_loses_nothing_committed() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("c.db");
+async fn a_restart_on_the_same_database_loses_nothing_committed(db: Db) {
     let server = Server::start(&db, Config::default()).await;
     let view = server.create("r", "annealed", 4).await;
     let (status, second) = record(&server, &view).await;
@@ -435,13 +503,15 @@ async fn a_restart_on_the_same_database_loses_nothing_committed() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn twenty_concurrent_clients_each_run_a_session() {
-    let dir = tempfile::tempdir().unwrap();
-    let server = Arc::new(Server::start(&dir.path().join("c.db"), Config::default()).await);
+/// The issue's bar: this many clients at once, each creating a session and
+/// recording its three rounds (3 generations a round keeps it quick).
+const CLIENTS: usize = 50;
+
+async fn fifty_concurrent_clients_each_run_a_session(db: Db) {
+    let server = Arc::new(Server::start(&db, Config::default()).await);
     let strategies = ["exploit", "explore-exploit", "annealed", "thompson"];
     let mut clients = Vec::new();
-    for c in 0..20 {
+    for c in 0..CLIENTS {
         let server = server.clone();
         clients.push(tokio::spawn(async move {
             let mut view = server
@@ -461,21 +531,23 @@ async fn twenty_concurrent_clients_each_run_a_session() {
         ids.push(client.await.expect("a client ran without an error"));
     }
     ids.sort_unstable();
-    assert_eq!(ids, (1..=20).collect::<Vec<_>>());
+    assert_eq!(ids, (1..=CLIENTS as i64).collect::<Vec<_>>());
     let (_, list) = server.get("/api/sessions").await;
     let list = list.as_array().unwrap();
-    assert_eq!(list.len(), 20);
+    assert_eq!(list.len(), CLIENTS);
     assert!(list.iter().all(|s| s["finished"] == true));
+    let Ok(server) = Arc::try_unwrap(server) else {
+        panic!("every client has finished with the server");
+    };
+    server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn with_a_token_every_write_needs_it() {
-    let dir = tempfile::tempdir().unwrap();
+async fn with_a_token_every_write_needs_it(db: Db) {
     let config = Config {
         token: Some("s3cret".into()),
         ..Config::default()
     };
-    let server = Server::start(&dir.path().join("c.db"), config).await;
+    let server = Server::start(&db, config).await;
     let body = json!({"problem": lego(), "strategy": "exploit", "rounds": 2, "generations": 3});
     let send = |token: Option<&str>, path: String, body: Value| {
         let mut request = server.client.post(server.url(&path)).json(&body);
@@ -514,10 +586,8 @@ async fn with_a_token_every_write_needs_it() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn pages_escape_a_hostile_name_and_record_a_round_from_the_form() {
-    let dir = tempfile::tempdir().unwrap();
-    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+async fn pages_escape_a_hostile_name_and_record_a_round_from_the_form(db: Db) {
+    let server = Server::start(&db, Config::default()).await;
     let hostile = "<script>alert(\"x\")</script>&'";
     let view = server.create(hostile, "exploit", 2).await;
     let id = id_of(&view);
@@ -599,11 +669,9 @@ async fn pages_escape_a_hostile_name_and_record_a_round_from_the_form() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn the_create_form_takes_the_bundled_cell_or_an_upload() {
-    let dir = tempfile::tempdir().unwrap();
+async fn the_create_form_takes_the_bundled_cell_or_an_upload(db: Db) {
     let server = Server::start(
-        &dir.path().join("c.db"),
+        &db,
         Config {
             time_limit: 0.5,
             ..Config::default()
@@ -654,10 +722,7 @@ async fn the_create_form_takes_the_bundled_cell_or_an_upload() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn every_session_carries_the_servers_search_time_limit() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("c.db");
+async fn every_session_carries_the_servers_search_time_limit(db: Db) {
     let config = Config {
         time_limit: 0.25,
         ..Config::default()
@@ -665,11 +730,8 @@ async fn every_session_carries_the_servers_search_time_limit() {
     let server = Server::start(&db, config).await;
     let view = server.create("limited", "thompson", 2).await;
     // The stored document is the library's session, with the limit in its settings.
-    let stored = SqliteStore::open(&db)
-        .unwrap()
-        .get(id_of(&view))
-        .unwrap()
-        .unwrap();
+    let id = id_of(&view);
+    let stored = with_store(&db, move |store| store.get(id).unwrap().unwrap()).await;
     let session = proficio::online::Session::from_json(&stored.document).unwrap();
     assert_eq!(session.file().settings.time_limit, Some(0.25));
     assert_eq!(session.file().settings.generations, 3);
@@ -677,10 +739,8 @@ async fn every_session_carries_the_servers_search_time_limit() {
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn the_questionnaire_is_taken_once_per_person_after_the_last_round() {
-    let dir = tempfile::tempdir().unwrap();
-    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+async fn the_questionnaire_is_taken_once_per_person_after_the_last_round(db: Db) {
+    let server = Server::start(&db, Config::default()).await;
     let view = server.create("q", "exploit", 1).await;
     let id = id_of(&view);
     let path = format!("/api/sessions/{id}/survey");

@@ -18,5 +18,10 @@ pub fn run(args: &ServeArgs) -> Result<(), Failure> {
         token: args.token.clone(),
         time_limit: args.time_limit,
     })
-    .map_err(|message| Failure::Output(std::io::Error::other(message)))
+    .map_err(|e| match e {
+        proficio_console::ServeError::Setup(message) => Failure::Usage(message),
+        proficio_console::ServeError::Serve(message) => {
+            Failure::Output(std::io::Error::other(message))
+        }
+    })
 }

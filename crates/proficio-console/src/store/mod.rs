@@ -1,5 +1,7 @@
 //! Where the console keeps sessions: the narrow [`Store`] interface and its
-//! backends, SQLite ([`SqliteStore`], the default) and PostgreSQL.
+//! backends, SQLite ([`SqliteStore`], the default) and PostgreSQL
+//! ([`PostgresStore`], for several consoles sharing one database); [`open`]
+//! picks one from the `--db` argument.
 //!
 //! A store keeps each session as the library's session document
 //! (`Session::to_json`, `FORMAT.md` "Session file") plus a few columns read
@@ -7,11 +9,37 @@
 //! interprets the documents: the library does. Every method is one
 //! transaction. The methods are blocking; the server calls them off the async
 //! threads (`tokio::task::spawn_blocking`), so a backend may block on its
-//! connection. `tests/api.rs` runs the same tests against every backend.
+//! connection. The unit tests of both backends run one contract (`contract`
+//! below), and `tests/api.rs` runs the same tests against every backend.
 
+mod postgres;
 mod sqlite;
 
+use std::sync::Arc;
+
+pub use postgres::{POOL_SIZE, POSTGRES_SCHEMA_VERSION, PostgresStore, ScratchDatabase, redact};
 pub use sqlite::{SCHEMA_VERSION, SqliteStore};
+
+/// Whether `db` names a PostgreSQL database (a `postgres://` or
+/// `postgresql://` URL) rather than an SQLite file.
+pub fn is_postgres(db: &str) -> bool {
+    db.starts_with("postgres://") || db.starts_with("postgresql://")
+}
+
+/// Opens the store `db` names: a `postgres://` or `postgresql://` URL is a
+/// PostgreSQL database, anything else the path of an SQLite file (created if
+/// missing). Errors name the database (a URL without its password).
+///
+/// Blocking; a PostgreSQL store must be opened off the async threads.
+pub fn open(db: &str) -> Result<Arc<dyn Store>, StoreError> {
+    if is_postgres(db) {
+        Ok(Arc::new(PostgresStore::open(db)?))
+    } else {
+        let store = SqliteStore::open(std::path::Path::new(db))
+            .map_err(|e| StoreError(format!("{db}: {}", e.0)))?;
+        Ok(Arc::new(store))
+    }
+}
 
 /// A stored session: its id, listing columns and document.
 #[derive(Clone, Debug, PartialEq)]
@@ -115,4 +143,128 @@ pub trait Store: Send + Sync + 'static {
     /// The questionnaires of one session, or of all (by session, then in the
     /// order they were stored).
     fn surveys(&self, session: Option<i64>) -> Result<Vec<StoredSurvey>, StoreError>;
+}
+
+/// The behaviour every backend must show, written once and run by each
+/// backend's unit tests on a fresh, empty store.
+#[cfg(test)]
+pub(crate) mod contract {
+    use super::*;
+
+    pub fn new_session(name: &str) -> NewSession {
+        NewSession {
+            name: name.into(),
+            strategy: "exploit".into(),
+            drawn: false,
+            rounds: 5,
+            document: "{}".into(),
+        }
+    }
+
+    pub fn updates_only_the_round_it_read(store: &dyn Store) {
+        let a = store.create(new_session("a")).unwrap();
+        assert_eq!(a.id, 1);
+        assert_eq!(
+            store.update_if_recorded(1, 0, 1, "{\"r\":1}").unwrap(),
+            Update::Done
+        );
+        assert_eq!(
+            store.update_if_recorded(1, 0, 1, "{\"r\":2}").unwrap(),
+            Update::Conflict
+        );
+        assert_eq!(
+            store.update_if_recorded(7, 0, 1, "{}").unwrap(),
+            Update::NotFound
+        );
+        let got = store.get(1).unwrap().unwrap();
+        assert_eq!((got.recorded, got.document.as_str()), (1, "{\"r\":1}"));
+        assert!(store.get(2).unwrap().is_none());
+        let drawn = store
+            .create(NewSession {
+                drawn: true,
+                rounds: 100,
+                ..new_session("b \u{e9}\u{1f916}")
+            })
+            .unwrap();
+        assert_eq!(drawn.id, 2);
+        assert_eq!(store.get(2).unwrap().unwrap(), drawn);
+        let list = store.list().unwrap();
+        assert_eq!(list.iter().map(|s| s.id).collect::<Vec<_>>(), [1, 2]);
+        assert_eq!(list[0], got);
+    }
+
+    pub fn a_person_answers_once_per_session(store: &dyn Store) {
+        store.create(new_session("a")).unwrap();
+        store.create(new_session("b")).unwrap();
+        assert_eq!(
+            store.add_survey(1, "ann", "[1]").unwrap(),
+            SurveyAdded::Done
+        );
+        assert_eq!(
+            store.add_survey(1, "ann", "[2]").unwrap(),
+            SurveyAdded::Exists
+        );
+        assert_eq!(
+            store.add_survey(2, "ann", "[3]").unwrap(),
+            SurveyAdded::Done
+        );
+        assert_eq!(
+            store.add_survey(9, "ann", "[4]").unwrap(),
+            SurveyAdded::NotFound
+        );
+        assert_eq!(store.add_survey(1, "bo", "[5]").unwrap(), SurveyAdded::Done);
+        let all = store.surveys(None).unwrap();
+        let answers: Vec<&str> = all.iter().map(|s| s.answers.as_str()).collect();
+        assert_eq!(answers, ["[1]", "[5]", "[3]"]);
+        assert_eq!(store.surveys(Some(2)).unwrap().len(), 1);
+        assert_eq!(store.surveys(Some(1)).unwrap()[1].person, "bo");
+        assert!(store.surveys(Some(9)).unwrap().is_empty());
+    }
+
+    /// Eight threads submit the same round of one session at once: exactly
+    /// one replaces the document.
+    pub fn concurrent_submissions_one_wins(store: &dyn Store) {
+        store.create(new_session("race")).unwrap();
+        let barrier = std::sync::Barrier::new(8);
+        let outcomes: Vec<Update> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..8)
+                .map(|i| {
+                    let barrier = &barrier;
+                    scope.spawn(move || {
+                        barrier.wait();
+                        store
+                            .update_if_recorded(1, 0, 1, &format!("{{\"by\":{i}}}"))
+                            .unwrap()
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        let done = outcomes.iter().filter(|&&o| o == Update::Done).count();
+        assert_eq!(done, 1, "{outcomes:?}");
+        assert!(outcomes.iter().all(|&o| o != Update::NotFound));
+        let winner = outcomes.iter().position(|&o| o == Update::Done).unwrap();
+        let got = store.get(1).unwrap().unwrap();
+        assert_eq!(got.document, format!("{{\"by\":{winner}}}"));
+        assert_eq!(got.recorded, 1);
+    }
+
+    /// What one store wrote, the next one opened on the same database reads.
+    pub fn reopening_keeps_sessions(open: &dyn Fn() -> Result<Box<dyn Store>, StoreError>) {
+        {
+            let store = open().unwrap();
+            store.create(new_session("x")).unwrap();
+            store.update_if_recorded(1, 0, 1, "{\"r\":1}").unwrap();
+            store.add_survey(1, "ann", "[1]").unwrap();
+        }
+        let store = open().unwrap();
+        let list = store.list().unwrap();
+        assert_eq!(list.len(), 1);
+        assert_eq!(
+            (list[0].recorded, list[0].document.as_str()),
+            (1, "{\"r\":1}")
+        );
+        assert_eq!(store.surveys(None).unwrap().len(), 1);
+        assert_eq!(store.create(new_session("y")).unwrap().id, 2);
+    }
 }

@@ -222,80 +222,38 @@ impl Store for SqliteStore {
 
 #[cfg(test)]
 mod tests {
+    use super::super::contract;
     use super::*;
 
-    fn new_session(name: &str) -> NewSession {
-        NewSession {
-            name: name.into(),
-            strategy: "exploit".into(),
-            drawn: false,
-            rounds: 5,
-            document: "{}".into(),
-        }
+    fn store(dir: &tempfile::TempDir) -> SqliteStore {
+        SqliteStore::open(&dir.path().join("s.db")).unwrap()
     }
 
     #[test]
-    fn updates_only_the_round_it_read() {
+    fn contract_updates_only_the_round_it_read() {
         let dir = tempfile::tempdir().unwrap();
-        let store = SqliteStore::open(&dir.path().join("s.db")).unwrap();
-        let a = store.create(new_session("a")).unwrap();
-        assert_eq!(a.id, 1);
-        assert_eq!(
-            store.update_if_recorded(1, 0, 1, "{\"r\":1}").unwrap(),
-            Update::Done
-        );
-        assert_eq!(
-            store.update_if_recorded(1, 0, 1, "{\"r\":2}").unwrap(),
-            Update::Conflict
-        );
-        assert_eq!(
-            store.update_if_recorded(7, 0, 1, "{}").unwrap(),
-            Update::NotFound
-        );
-        let got = store.get(1).unwrap().unwrap();
-        assert_eq!((got.recorded, got.document.as_str()), (1, "{\"r\":1}"));
-        assert!(store.get(2).unwrap().is_none());
+        contract::updates_only_the_round_it_read(&store(&dir));
     }
 
     #[test]
-    fn a_person_answers_once_per_session() {
+    fn contract_a_person_answers_once_per_session() {
         let dir = tempfile::tempdir().unwrap();
-        let store = SqliteStore::open(&dir.path().join("s.db")).unwrap();
-        store.create(new_session("a")).unwrap();
-        store.create(new_session("b")).unwrap();
-        assert_eq!(
-            store.add_survey(1, "ann", "[1]").unwrap(),
-            SurveyAdded::Done
-        );
-        assert_eq!(
-            store.add_survey(1, "ann", "[2]").unwrap(),
-            SurveyAdded::Exists
-        );
-        assert_eq!(
-            store.add_survey(2, "ann", "[3]").unwrap(),
-            SurveyAdded::Done
-        );
-        assert_eq!(
-            store.add_survey(9, "ann", "[4]").unwrap(),
-            SurveyAdded::NotFound
-        );
-        let all = store.surveys(None).unwrap();
-        let answers: Vec<&str> = all.iter().map(|s| s.answers.as_str()).collect();
-        assert_eq!(answers, ["[1]", "[3]"]);
-        assert_eq!(store.surveys(Some(2)).unwrap().len(), 1);
-        assert!(store.surveys(Some(9)).unwrap().is_empty());
+        contract::a_person_answers_once_per_session(&store(&dir));
     }
 
     #[test]
-    fn reopening_keeps_sessions_and_schema() {
+    fn contract_concurrent_submissions_one_wins() {
+        let dir = tempfile::tempdir().unwrap();
+        contract::concurrent_submissions_one_wins(&store(&dir));
+    }
+
+    #[test]
+    fn reopening_keeps_sessions_and_refuses_a_newer_schema() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.db");
-        {
-            let store = SqliteStore::open(&path).unwrap();
-            store.create(new_session("x")).unwrap();
-        }
-        let store = SqliteStore::open(&path).unwrap();
-        assert_eq!(store.list().unwrap().len(), 1);
+        contract::reopening_keeps_sessions(&|| {
+            SqliteStore::open(&path).map(|s| Box::new(s) as Box<dyn Store>)
+        });
         let connection = Connection::open(&path).unwrap();
         let version: i64 = connection
             .pragma_query_value(None, "user_version", |r| r.get(0))
@@ -307,7 +265,10 @@ mod tests {
         assert_eq!(mode, "wal");
         connection.pragma_update(None, "user_version", 99).unwrap();
         drop(connection);
-        drop(store);
-        assert!(SqliteStore::open(&path).is_err());
+        let message = SqliteStore::open(&path).err().expect("refused").0;
+        assert!(
+            message.contains("the database has schema version 99; this proficio knows up to 2"),
+            "{message}"
+        );
     }
 }
