@@ -1,7 +1,11 @@
 //! Load benchmark of the console: the real app on a free loopback port with a
-//! temporary SQLite database, driven over HTTP by concurrent clients.
+//! fresh database of each store (a temporary SQLite file, and a scratch
+//! database on the PostgreSQL server whose admin URL is in
+//! `PROFICIO_TEST_POSTGRES`, when it is set), driven over HTTP by concurrent
+//! clients. `-- --store sqlite` or `-- --store postgres` runs one store only
+//! (PostgreSQL then needs the variable).
 //!
-//! For each concurrency (1, 8, 32 clients) a fresh server and database get
+//! For each store and concurrency (1, 8, 32 clients) a fresh server and database get
 //! [`SESSIONS`] sessions of the bundled LEGO cell (searched with
 //! [`GENERATIONS`] generations per round). Then each client, on the sessions
 //! it owns (session `i` belongs to client `i mod C`, taken in turn), records
@@ -20,7 +24,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use proficio_console::store::{SqliteStore, Store};
+use proficio_console::store::{self, ScratchDatabase, Store};
 use proficio_console::{Config, app};
 use serde_json::{Value, json};
 
@@ -96,7 +100,7 @@ struct Figures {
 }
 
 impl Figures {
-    fn print(&mut self, operation: &str, clients: usize) {
+    fn print(&mut self, store: &str, operation: &str, clients: usize) {
         self.latencies.sort_unstable();
         let n = self.latencies.len();
         let quantile = |q: f64| {
@@ -105,7 +109,7 @@ impl Figures {
         };
         let mean = self.latencies.iter().sum::<Duration>() / n as u32;
         println!(
-            "{operation:<6} {clients:>7} {n:>8} {:>8.2} s {:>10.0} {:>10} {:>10} {:>10}",
+            "{store:<8} {operation:<6} {clients:>7} {n:>8} {:>8.2} s {:>10.0} {:>10} {:>10} {:>10}",
             self.wall.as_secs_f64(),
             n as f64 / self.wall.as_secs_f64(),
             show(quantile(0.50)),
@@ -130,19 +134,58 @@ struct Owned {
     view: Value,
 }
 
-/// A fresh server on a temporary database, on its own runtime (both cores),
-/// as `proficio serve` runs it.
+/// The stores the benchmark can run on.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Backend {
+    Sqlite,
+    Postgres,
+}
+
+impl Backend {
+    fn name(self) -> &'static str {
+        match self {
+            Backend::Sqlite => "SQLite",
+            Backend::Postgres => "Postgres",
+        }
+    }
+}
+
+/// A fresh database of one store, removed when dropped.
+enum Database {
+    Sqlite(tempfile::TempDir),
+    Postgres(ScratchDatabase),
+}
+
+impl Database {
+    fn new(backend: Backend, postgres: Option<&str>) -> Database {
+        match backend {
+            Backend::Sqlite => Database::Sqlite(tempfile::tempdir().unwrap()),
+            Backend::Postgres => Database::Postgres(
+                ScratchDatabase::create(postgres.expect("an admin URL")).unwrap(),
+            ),
+        }
+    }
+
+    fn spec(&self) -> String {
+        match self {
+            Database::Sqlite(dir) => dir.path().join("load.db").to_string_lossy().into_owned(),
+            Database::Postgres(db) => db.url().to_string(),
+        }
+    }
+}
+
+/// A fresh server on a fresh database, on its own runtime (both cores), as
+/// `proficio serve` runs it (the store opened by `store::open` before the
+/// runtime starts).
 struct Server {
     runtime: tokio::runtime::Runtime,
     base: String,
-    _dir: tempfile::TempDir,
+    _db: Database,
 }
 
 impl Server {
-    fn start() -> Server {
-        let dir = tempfile::tempdir().unwrap();
-        let store: Arc<dyn Store> =
-            Arc::new(SqliteStore::open(&dir.path().join("load.db")).unwrap());
+    fn start(db: Database) -> Server {
+        let store: Arc<dyn Store> = store::open(&db.spec()).unwrap();
         let runtime = tokio::runtime::Builder::new_multi_thread()
             .enable_all()
             .build()
@@ -159,11 +202,13 @@ impl Server {
         Server {
             runtime,
             base,
-            _dir: dir,
+            _db: db,
         }
     }
 
     fn stop(self) {
+        // The runtime first: it holds the store, whose connections must close
+        // before the scratch database is dropped.
         self.runtime.shutdown_timeout(Duration::from_secs(1));
     }
 }
@@ -279,10 +324,35 @@ async fn run_level(base: String, bounds: Bounds, clients: usize) -> (Figures, Fi
 }
 
 fn main() {
-    let bounds = if std::env::args().any(|a| a == "--bench") {
+    let args: Vec<String> = std::env::args().collect();
+    let bounds = if args.iter().any(|a| a == "--bench") {
         FULL
     } else {
         SMOKE
+    };
+    let only = args
+        .iter()
+        .position(|a| a == "--store")
+        .map(|i| args.get(i + 1).map(String::as_str));
+    let postgres = std::env::var("PROFICIO_TEST_POSTGRES")
+        .ok()
+        .filter(|url| !url.is_empty());
+    let backends = match only {
+        None if postgres.is_some() => vec![Backend::Sqlite, Backend::Postgres],
+        None => {
+            eprintln!("load: PostgreSQL skipped: set PROFICIO_TEST_POSTGRES (see .ci/postgres)");
+            vec![Backend::Sqlite]
+        }
+        Some(Some("sqlite")) => vec![Backend::Sqlite],
+        Some(Some("postgres")) if postgres.is_some() => vec![Backend::Postgres],
+        Some(Some("postgres")) => {
+            eprintln!("load: --store postgres needs PROFICIO_TEST_POSTGRES (see .ci/postgres)");
+            std::process::exit(2);
+        }
+        Some(other) => {
+            eprintln!("load: --store takes `sqlite` or `postgres`, found {other:?}");
+            std::process::exit(2);
+        }
     };
     // The clients on a runtime of their own, sharing the machine with the server.
     let clients = tokio::runtime::Builder::new_multi_thread()
@@ -290,18 +360,21 @@ fn main() {
         .build()
         .unwrap();
     println!(
-        "console load, SQLite store, LEGO cell, {} sessions, {GENERATIONS} generations per round",
+        "console load, LEGO cell, {} sessions, {GENERATIONS} generations per round",
         bounds.sessions
     );
     println!(
-        "{:<6} {:>7} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10}",
-        "op", "clients", "requests", "wall", "req/s", "p50", "p99", "mean"
+        "{:<8} {:<6} {:>7} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10}",
+        "store", "op", "clients", "requests", "wall", "req/s", "p50", "p99", "mean"
     );
-    for &c in bounds.concurrency {
-        let server = Server::start();
-        let (mut records, mut reads) = clients.block_on(run_level(server.base.clone(), bounds, c));
-        server.stop();
-        records.print("record", c);
-        reads.print("read", c);
+    for backend in backends {
+        for &c in bounds.concurrency {
+            let server = Server::start(Database::new(backend, postgres.as_deref()));
+            let (mut records, mut reads) =
+                clients.block_on(run_level(server.base.clone(), bounds, c));
+            server.stop();
+            records.print(backend.name(), "record", c);
+            reads.print(backend.name(), "read", c);
+        }
     }
 }
