@@ -201,6 +201,18 @@ fn row_to_session(row: &Row) -> Result<StoredSession, StoreError> {
     })
 }
 
+/// PostgreSQL's text cannot hold U+0000 (SQLite's can): say so plainly
+/// rather than pass on the server's "invalid byte sequence".
+fn text<'a>(value: &'a str, what: &str) -> Result<&'a str, StoreError> {
+    if value.contains('\0') {
+        Err(StoreError(format!(
+            "PostgreSQL cannot store the character U+0000, found in the {what}"
+        )))
+    } else {
+        Ok(value)
+    }
+}
+
 fn int(value: u32) -> Result<i32, StoreError> {
     i32::try_from(value).map_err(|_| StoreError(format!("{value} is too large to store")))
 }
@@ -212,7 +224,7 @@ impl Store for PostgresStore {
             "INSERT INTO sessions (name, strategy, drawn, rounds, recorded, document)
              VALUES ($1, $2, $3, $4, 0, $5) RETURNING id",
             &[
-                &session.name,
+                &text(&session.name, "session's name")?,
                 &session.strategy,
                 &session.drawn,
                 &int(session.rounds)?,
@@ -293,7 +305,7 @@ impl Store for PostgresStore {
         let added = tx.execute(
             "INSERT INTO surveys (session, person, answers) VALUES ($1, $2, $3)
              ON CONFLICT (session, person) DO NOTHING",
-            &[&session, &person, &answers],
+            &[&session, &text(person, "person's name")?, &answers],
         )?;
         tx.commit()?;
         Ok(if added == 1 {
@@ -611,6 +623,17 @@ mod tests {
         assert_eq!(redact("postgres://db"), "postgres://db");
         assert_eq!(redact("postgres://a:b:c@h/d"), "postgres://a:***@h/d");
         assert_eq!(redact("not a url"), "not a url");
+    }
+
+    #[test]
+    fn a_nul_character_is_named_not_sent() {
+        assert_eq!(text("ann", "x").unwrap(), "ann");
+        let e = text("a\0b", "session's name").unwrap_err();
+        assert!(
+            e.0.contains("U+0000, found in the session's name"),
+            "{}",
+            e.0
+        );
     }
 
     #[test]
