@@ -151,11 +151,22 @@ impl Server {
     }
 
     async fn create(&self, name: &str, strategy: &str, rounds: u32) -> Value {
+        self.create_searching(name, strategy, rounds, 3).await
+    }
+
+    /// A session whose rounds are searched with `generations` generations.
+    async fn create_searching(
+        &self,
+        name: &str,
+        strategy: &str,
+        rounds: u32,
+        generations: usize,
+    ) -> Value {
         let (status, view) = self
             .post(
                 "/api/sessions",
                 &json!({"problem": lego(), "strategy": strategy, "rounds": rounds,
-                        "name": name, "generations": 3, "seed": 7}),
+                        "name": name, "generations": generations, "seed": 7}),
             )
             .await;
         assert_eq!(status, StatusCode::CREATED, "{view}");
@@ -504,7 +515,8 @@ async fn a_restart_on_the_same_database_loses_nothing_committed(db: Db) {
 }
 
 /// The bar: this many clients at once, each creating a session and
-/// recording its three rounds (3 generations a round keeps it quick).
+/// recording its three rounds (one generation a round keeps it quick: the
+/// test is of the store and the server under concurrency, not of the search).
 const CLIENTS: usize = 50;
 
 async fn fifty_concurrent_clients_each_run_a_session(db: Db) {
@@ -515,7 +527,7 @@ async fn fifty_concurrent_clients_each_run_a_session(db: Db) {
         let server = server.clone();
         clients.push(tokio::spawn(async move {
             let mut view = server
-                .create(&format!("client {c}"), strategies[c % 4], 3)
+                .create_searching(&format!("client {c}"), strategies[c % 4], 3, 1)
                 .await;
             for _ in 0..3 {
                 let (status, next) = record(&server, &view).await;
