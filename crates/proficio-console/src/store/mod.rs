@@ -30,7 +30,8 @@ pub fn is_postgres(db: &str) -> bool {
 /// PostgreSQL database, anything else the path of an SQLite file (created if
 /// missing). Errors name the database (a URL without its password).
 ///
-/// Blocking; a PostgreSQL store must be opened off the async threads.
+/// Blocking: it connects (and migrates) before it returns. The store's
+/// methods block too, so the server calls them off the async threads.
 pub fn open(db: &str) -> Result<Arc<dyn Store>, StoreError> {
     if is_postgres(db) {
         Ok(Arc::new(PostgresStore::open(db)?))

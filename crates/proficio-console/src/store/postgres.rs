@@ -109,13 +109,18 @@ impl PostgresStore {
                 with_causes(&e)
             ))
         })?;
-        let pool = Pool::new(config, POOL_SIZE);
-        let mut client = pool.get().map_err(|e| {
-            let reason = e.0.trim_start_matches("PostgreSQL: ");
-            StoreError(format!("cannot connect to PostgreSQL at {shown}: {reason}"))
+        // On a thread of its own, so that opening is safe from any thread,
+        // an async one included (the first connection then joins the pool).
+        let pool = off_thread(move || {
+            let pool = Pool::new(config, POOL_SIZE);
+            let mut client = pool.get().map_err(|e| {
+                let reason = e.0.trim_start_matches("PostgreSQL: ");
+                StoreError(format!("cannot connect to PostgreSQL at {shown}: {reason}"))
+            })?;
+            migrate(&mut client).map_err(|e| StoreError(format!("{shown}: {}", e.0)))?;
+            drop(client);
+            Ok(pool)
         })?;
-        migrate(&mut client).map_err(|e| StoreError(format!("{shown}: {}", e.0)))?;
-        drop(client);
         Ok(PostgresStore { pool })
     }
 }
