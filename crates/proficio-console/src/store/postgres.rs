@@ -87,6 +87,10 @@ const MIGRATION_LOCK: i64 = 0x7072_6f66_6963_696f;
 /// threads; the rest wait their turn rather than crowding the server.
 pub const POOL_SIZE: usize = 8;
 
+/// How long a connection may take to open, unless the URL's
+/// `connect_timeout` says otherwise.
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(10);
+
 /// How long a method waits for a free connection before it fails.
 const POOL_WAIT: Duration = Duration::from_secs(30);
 
@@ -103,12 +107,17 @@ impl PostgresStore {
     /// password.
     pub fn open(url: &str) -> Result<PostgresStore, StoreError> {
         let shown = redact(url);
-        let config: postgres::Config = url.parse().map_err(|e| {
+        let mut config: postgres::Config = url.parse().map_err(|e| {
             StoreError(format!(
                 "{shown}: not a PostgreSQL URL: {}",
                 with_causes(&e)
             ))
         })?;
+        // A server that does not answer (a wrong address, a firewall) should
+        // fail the start within seconds, not after the system's TCP timeout.
+        if config.get_connect_timeout().is_none() {
+            config.connect_timeout(CONNECT_TIMEOUT);
+        }
         // On a thread of its own, so that opening is safe from any thread,
         // an async one included (the first connection then joins the pool).
         let pool = off_thread(move || {
