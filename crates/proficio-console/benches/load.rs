@@ -16,8 +16,8 @@
 //! phase's wall time) and p50/p99 latency (from sending the request to the
 //! whole body received, on the client, over loopback).
 //!
-//! `cargo bench -p proficio-console --bench load` runs it in full (about a
-//! minute in release on 2 cores); without `--bench` (as `cargo test
+//! `cargo bench -p proficio-console --bench load` runs it in full (one to two
+//! minutes a store in release on 2 cores); without `--bench` (as `cargo test
 //! --benches` runs it) a tiny smoke pass checks it works.
 
 use std::collections::HashMap;
