@@ -1364,3 +1364,65 @@ fn experiment_bound_writes_a_report() {
     // A header and one row per problem and method.
     assert_eq!(csv.lines().count(), 1 + 2 * 2 * 6);
 }
+
+// ---------------------------------------------------------------- evaluate at the edges
+
+/// The LEGO cell with its risk replaced, written into `dir`.
+fn lego_at_risk(dir: &TempDir, risk: f64) -> PathBuf {
+    let text = lego_with(|problem| problem["risk"] = json!(risk));
+    write(dir, &format!("lego-{risk}.json"), &text)
+}
+
+/// Runs and parses a command that must succeed.
+fn succeeds(dir: &Path, args: &[&str]) -> Value {
+    let output = run_in(dir, args);
+    assert_status(&output, 0);
+    parse_json(&output)
+}
+
+/// The first report: `bound`'s `makespan.mean` was its dominating
+/// Gaussian's mean (452 at risk 0.05, 470 at 1e-12, against a mean of 447.65).
+/// Now it is an upper bound of the makespan's mean, the same at every risk,
+/// and the Gaussian is `dominating_gaussian`.
+#[test]
+fn bound_reports_a_bound_of_the_makespan_mean_at_every_risk() {
+    let dir = TempDir::new().unwrap();
+    let path = lego_at_risk(&dir, 0.05);
+    let mc = succeeds(
+        dir.path(),
+        &[
+            "evaluate",
+            path.to_str().unwrap(),
+            LEGO_SCHEDULE_PATH,
+            "--method",
+            "montecarlo",
+            "--samples",
+            "200000",
+        ],
+    );
+    let (mc_mean, se) = (
+        number(&mc, "/makespan/mean"),
+        number(&mc, "/makespan/mean_se"),
+    );
+    let mut means = Vec::new();
+    let mut gaussian_means = Vec::new();
+    for risk in [0.05, 1e-3, 1e-6, 1e-12] {
+        let path = lego_at_risk(&dir, risk);
+        let bound = succeeds(
+            dir.path(),
+            &["evaluate", path.to_str().unwrap(), LEGO_SCHEDULE_PATH],
+        );
+        let mean = number(&bound, "/makespan/mean");
+        assert!(
+            mean >= mc_mean - 3.0 * se && mean <= mc_mean * 1.01,
+            "risk {risk}: bound {mean} against Monte Carlo {mc_mean} (se {se})"
+        );
+        means.push(mean);
+        gaussian_means.push(number(&bound, "/dominating_gaussian/mean"));
+    }
+    assert!(means.windows(2).all(|w| w[0] == w[1]), "{means:?}");
+    assert!(
+        gaussian_means.windows(2).all(|w| w[0] < w[1]),
+        "the dominating Gaussian widens as the risk falls: {gaussian_means:?}"
+    );
+}

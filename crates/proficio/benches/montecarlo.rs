@@ -11,11 +11,11 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use proficio::evaluation::evaluate_montecarlo;
 use proficio::format::{
     AgentEntry, AgentKind, DeadlineEntry, FORMAT_VERSION, JobEntry, PrecedenceEntry, ProblemFile,
     SkillEntry,
 };
-use proficio::montecarlo::evaluate_montecarlo;
 use proficio::{JobId, MonteCarlo, Plan, Problem, Schedule};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,8 +1,15 @@
 //! The result of evaluating a schedule, in the shape of `FORMAT.md`'s evaluation
-//! output, and the evaluators that exist so far.
+//! output: the dispatch to the evaluators, the split of the risk over the
+//! deadlines, and the `mean` evaluator.
+//!
+//! The evaluators return an [`Estimate`] (defined in [`crate::estimate`], below
+//! both them and this module, and re-exported here).
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::estimate::{
+    Estimate, GaussianSummary, MakespanSummary, QuantilePoint, REPORTED_LEVELS, Resolution,
+};
 use crate::evaluators::bound::{self, BoundConfig};
 use crate::evaluators::grid::{self, GridConfig};
 use crate::evaluators::{bound_paper, clark};
@@ -45,63 +52,6 @@ impl Method {
             Method::Quadrature => "quadrature",
             Method::Mean => "mean",
             Method::MonteCarlo => "montecarlo",
-        }
-    }
-}
-
-/// What an evaluator computes, before the risk is split over the deadlines.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Estimate {
-    /// The makespan distribution; `quantile` is at level `1 - risk`.
-    pub makespan: MakespanSummary,
-    /// Each deadline's miss probability (or its upper bound), in problem order.
-    pub p_miss: Vec<f64>,
-    /// The probability that every deadline is met (or its lower bound), if known.
-    pub p_all_met: Option<f64>,
-    /// Makespan quantiles at a few levels, if computed.
-    pub quantiles: Vec<QuantilePoint>,
-    /// Samples used, for sampling methods.
-    pub samples: Option<usize>,
-    /// Seed used, for sampling methods.
-    pub seed: Option<u64>,
-    /// A probability common to every deadline's `p_miss` (the bound's charge:
-    /// one union of events that Boole's inequality needs to count only once).
-    /// 0 for methods without one.
-    pub charge: f64,
-}
-
-/// Levels at which the analytical and numerical methods report quantiles.
-pub const REPORTED_LEVELS: [f64; 4] = [0.5, 0.9, 0.95, 0.99];
-
-impl Estimate {
-    /// The estimate of a method that computes a makespan quantile function
-    /// and per-deadline miss probabilities (no sampling, no common charge).
-    pub fn from_quantiles(
-        mean: f64,
-        sd: f64,
-        risk: f64,
-        quantile: impl Fn(f64) -> f64,
-        p_miss: Vec<f64>,
-        p_all_met: Option<f64>,
-    ) -> Estimate {
-        Estimate {
-            makespan: MakespanSummary {
-                mean,
-                sd,
-                quantile: quantile(1.0 - risk),
-            },
-            p_miss,
-            p_all_met,
-            quantiles: REPORTED_LEVELS
-                .iter()
-                .map(|&p| QuantilePoint {
-                    p,
-                    makespan: quantile(p),
-                })
-                .collect(),
-            samples: None,
-            seed: None,
-            charge: 0.0,
         }
     }
 }
@@ -152,6 +102,8 @@ pub fn finish(
         quantiles: estimate.quantiles,
         samples: estimate.samples,
         seed: estimate.seed,
+        dominating_gaussian: estimate.dominating_gaussian,
+        resolution: estimate.resolution,
     }
 }
 
@@ -168,17 +120,6 @@ pub struct EvaluateOptions {
     pub grid: GridConfig,
 }
 
-/// Summary of the makespan distribution.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct MakespanSummary {
-    /// Expected makespan.
-    pub mean: f64,
-    /// Standard deviation of the makespan.
-    pub sd: f64,
-    /// The `1 - risk` quantile.
-    pub quantile: f64,
-}
-
 /// How one deadline fares.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct DeadlineOutcome {
@@ -190,15 +131,6 @@ pub struct DeadlineOutcome {
     pub p_miss: f64,
     /// `p_miss <= risk`.
     pub met: bool,
-}
-
-/// One point of the makespan's quantile function.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct QuantilePoint {
-    /// Probability level.
-    pub p: f64,
-    /// Makespan at that level.
-    pub makespan: f64,
 }
 
 /// An evaluation, serialised exactly as `FORMAT.md` describes (plus optional fields).
@@ -234,6 +166,13 @@ pub struct Evaluation {
     /// The seed, for sampling methods.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
+    /// For `bound`: the Gaussian that dominates the makespan on its central
+    /// range (formerly reported as `makespan.mean` and `makespan.sd`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dominating_gaussian: Option<GaussianSummary>,
+    /// For sampling methods: what the samples cannot resolve.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resolution: Option<Resolution>,
 }
 
 /// The deterministic estimate with expected durations: each deadline is
@@ -247,17 +186,15 @@ pub fn estimate_mean(plan: &Plan) -> Estimate {
         .collect();
     let all_met = p_miss.iter().all(|&p| p == 0.0);
     Estimate {
-        makespan: MakespanSummary {
-            mean: timing.makespan,
-            sd: 0.0,
-            quantile: timing.makespan,
-        },
+        makespan: MakespanSummary::new(timing.makespan, 0.0, timing.makespan),
         p_miss,
         p_all_met: Some(if all_met { 1.0 } else { 0.0 }),
         quantiles: Vec::new(),
         samples: None,
         seed: None,
         charge: 0.0,
+        dominating_gaussian: None,
+        resolution: None,
     }
 }
 
@@ -267,6 +204,16 @@ pub fn evaluate_mean(problem: &Problem, plan: &Plan) -> Evaluation {
         problem,
         Method::Mean,
         estimate_mean(plan),
+        RiskAllocation::Uniform,
+    )
+}
+
+/// Evaluates a plan by Monte Carlo with uniform risk shares.
+pub fn evaluate_montecarlo(problem: &Problem, plan: &Plan, config: MonteCarlo) -> Evaluation {
+    finish(
+        problem,
+        Method::MonteCarlo,
+        estimate_montecarlo(problem, plan, config),
         RiskAllocation::Uniform,
     )
 }

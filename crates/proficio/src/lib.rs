@@ -7,7 +7,8 @@
 //! - [`Problem`] ([`model`]): the validated, index-based problem.
 //! - [`Schedule`] ([`schedule`]): a validated assignment and order of jobs.
 //! - [`Plan`] ([`timing`]): a schedule compiled for one-pass timing.
-//! - [`evaluation`], [`evaluators`] and [`montecarlo`]: what a schedule achieves, and
+//! - [`evaluation`], [`evaluators`] and [`montecarlo`]: what a schedule achieves (each
+//!   evaluator returns an [`estimate::Estimate`]), and
 //!   [`risk`]: how the overall risk is split over the deadlines.
 //! - [`generate`]: random problems by the paper's simulation recipe.
 //! - [`learning`]: population priors and updates of each person's learning curve.
@@ -38,6 +39,7 @@ pub mod benchmarks;
 pub mod constraints;
 mod csv;
 pub mod error;
+pub mod estimate;
 pub mod evaluation;
 pub mod evaluators;
 pub mod format;

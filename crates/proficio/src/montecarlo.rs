@@ -11,9 +11,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
 
-use crate::evaluation::{Estimate, Evaluation, MakespanSummary, Method, QuantilePoint, finish};
+use crate::estimate::{Estimate, MakespanSummary, QuantilePoint};
 use crate::model::Problem;
-use crate::risk::RiskAllocation;
 use crate::timing::Plan;
 
 /// Samples per chunk (one random stream each).
@@ -152,12 +151,13 @@ pub fn estimate_montecarlo(problem: &Problem, plan: &Plan, config: MonteCarlo) -
         0.0
     };
     makespans.sort_unstable_by(f64::total_cmp);
+    let level = 1.0 - problem.risk();
+    let mut makespan =
+        MakespanSummary::new(mean, variance.sqrt(), empirical_quantile(&makespans, level));
+    makespan.mean_se = Some((variance / n).sqrt());
+    makespan.quantile_se = Some(quantile_standard_error(&makespans, level, 0.01));
     Estimate {
-        makespan: MakespanSummary {
-            mean,
-            sd: variance.sqrt(),
-            quantile: empirical_quantile(&makespans, 1.0 - problem.risk()),
-        },
+        makespan,
         p_miss: misses.iter().map(|&m| m as f64 / n).collect(),
         p_all_met: Some(1.0 - any_missed as f64 / n),
         quantiles: REPORTED_LEVELS
@@ -170,15 +170,7 @@ pub fn estimate_montecarlo(problem: &Problem, plan: &Plan, config: MonteCarlo) -
         samples: Some(config.samples),
         seed: Some(config.seed),
         charge: 0.0,
+        dominating_gaussian: None,
+        resolution: None,
     }
-}
-
-/// Evaluates a plan by Monte Carlo with uniform risk shares.
-pub fn evaluate_montecarlo(problem: &Problem, plan: &Plan, config: MonteCarlo) -> Evaluation {
-    finish(
-        problem,
-        Method::MonteCarlo,
-        estimate_montecarlo(problem, plan, config),
-        RiskAllocation::Uniform,
-    )
 }

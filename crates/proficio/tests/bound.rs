@@ -218,3 +218,65 @@ fn optimized_allocation_meets_at_least_as_many_deadlines() {
         assert!(met(RiskAllocation::Optimized) >= met(RiskAllocation::Uniform));
     }
 }
+
+/// The sample mean and sd of the makespan, with their standard errors (the sd's
+/// from the sample's fourth moment: `se(s^2) = sqrt((m4 - s^4) / n)`, and
+/// `se(s) = se(s^2) / (2 s)`).
+fn moments(plan: &Plan, samples: usize, seed: u64) -> (f64, f64, f64, f64) {
+    let s = sample(plan, MonteCarlo { samples, seed });
+    let n = samples as f64;
+    let mean = s.makespans.iter().sum::<f64>() / n;
+    let m2 = s.makespans.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / n;
+    let m4 = s.makespans.iter().map(|m| (m - mean).powi(4)).sum::<f64>() / n;
+    let sd = m2.sqrt();
+    let se_sd = ((m4 - m2 * m2).max(0.0) / n).sqrt() / (2.0 * sd);
+    (mean, (m2 / n).sqrt(), sd, se_sd)
+}
+
+/// `bound`'s `makespan.mean` and `makespan.sd` are upper bounds of the makespan's
+/// own mean and sd (FORMAT.md), the same at every risk, and the mean's bound is
+/// within the few per cent that the module documents; the bound's own Gaussian
+/// is reported apart, as `dominating_gaussian`.
+#[test]
+fn the_bounds_moments_bound_the_monte_carlo_moments_at_every_risk() {
+    for (jobs, seed) in [(25, 11), (60, 12), (120, 13)] {
+        let config = GeneratorConfig {
+            jobs,
+            ..GeneratorConfig::default()
+        };
+        let mut file = generate(&config, seed).unwrap();
+        let problem = Problem::from_file(file.clone()).unwrap();
+        let plan = Plan::new(&problem, &earliest_deadline_first(&problem));
+        let samples = 200_000;
+        let (mc_mean, se_mean, mc_sd, se_sd) = moments(&plan, samples, seed);
+        let mut first_mean = None;
+        for risk in [0.05, 1e-3, 1e-6, 1e-12] {
+            file.risk = risk;
+            let problem = Problem::from_file(file.clone()).unwrap();
+            let plan = Plan::new(&problem, &earliest_deadline_first(&problem));
+            let bound = estimate(&problem, &plan, Method::Bound, &EvaluateOptions::default());
+            let (mean, sd) = (bound.makespan.mean, bound.makespan.sd);
+            assert!(
+                mean >= mc_mean - 3.0 * se_mean,
+                "{jobs} jobs, risk {risk}: mean bound {mean} below Monte Carlo {mc_mean} (se {se_mean})"
+            );
+            assert!(
+                mean <= mc_mean * 1.04,
+                "{jobs} jobs, risk {risk}: mean bound {mean} more than 4% above {mc_mean}"
+            );
+            assert!(
+                sd >= mc_sd - 3.0 * se_sd,
+                "{jobs} jobs, risk {risk}: sd bound {sd} below Monte Carlo {mc_sd} (se {se_sd})"
+            );
+            assert_eq!(
+                *first_mean.get_or_insert(mean),
+                mean,
+                "the mean moved with the risk"
+            );
+            let gaussian = bound
+                .dominating_gaussian
+                .expect("bound reports its Gaussian");
+            assert!(gaussian.mean.is_finite() && gaussian.sd > 0.0);
+        }
+    }
+}

@@ -6,8 +6,9 @@
 
 use std::f64::consts::PI;
 
+use proficio::evaluation::evaluate_montecarlo;
 use proficio::evaluation::{Evaluation, evaluate_mean};
-use proficio::montecarlo::{CHUNK, Samples, evaluate_montecarlo, sample};
+use proficio::montecarlo::{CHUNK, Samples, sample};
 use proficio::normal::{cdf, clamped_mean, pdf, sf};
 use proficio::{MonteCarlo, Plan, Problem, Schedule};
 

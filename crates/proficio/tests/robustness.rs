@@ -5,7 +5,7 @@
 //! valid example `examples/lego-cell.json` and its schedule.
 
 use proficio::evaluation::evaluate_mean;
-use proficio::montecarlo::evaluate_montecarlo;
+use proficio::evaluation::evaluate_montecarlo;
 use proficio::{MonteCarlo, Plan, Problem, Schedule};
 use proptest::prelude::*;
 use serde_json::{Value, json};

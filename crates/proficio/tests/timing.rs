@@ -15,7 +15,7 @@
 //! (bob has already done one weld, p = 0, so his first weld in a list is p = 1.)
 
 use proficio::evaluation::evaluate_mean;
-use proficio::montecarlo::evaluate_montecarlo;
+use proficio::evaluation::evaluate_montecarlo;
 use proficio::{MonteCarlo, Plan, Problem, Schedule, Timing};
 
 /// `ln 2` as written in the JSON below.

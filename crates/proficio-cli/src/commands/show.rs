@@ -3,8 +3,8 @@
 use std::io::Write;
 
 use comfy_table::Cell;
+use proficio::evaluation::evaluate_montecarlo;
 use proficio::format::AgentKind;
-use proficio::montecarlo::evaluate_montecarlo;
 use proficio::{AgentId, MonteCarlo, Plan, Problem, Schedule, TaskId};
 
 use crate::args::ShowArgs;

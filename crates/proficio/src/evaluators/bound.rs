@@ -73,15 +73,43 @@
 //! + P(start(from) < s)`; the first term is bounded as an absolute deadline and
 //! the second by the lower path of `start(from)`, and `s` is optimised.
 //!
+//! **Moments.** `makespan.mean` and `makespan.sd` are upper bounds of the
+//! makespan's own mean and standard deviation, read off the same guarantee,
+//! not the moments of any one Gaussian (that Gaussian, the chord of the last
+//! max, is reported as `dominating_gaussian`). For a makespan `M >= 0`,
+//! `E[M] = int_0^inf P(M > t) dt`, and every pass gives
+//! `P(M > t) <= 1 - prod Phi_sink(t) + C` for all `t`. The charge `C` alone
+//! would make the integral diverge, so a cruder tail closes it: `M` is at most
+//! the sum `A` of every deterministic duration and every slot's largest wait,
+//! plus the sum of the random durations, each at most `max(N_j, lo_j)`; with
+//! `B = A + sum max(m_j, lo_j)` and `S = sum s_j`, the event `M > B + lambda S`
+//! (`lambda >= 0`) needs some `N_j > max(m_j, lo_j) + lambda s_j`, so
+//! `P(M > t) <= n sf((t - B) / S)` by Boole's inequality. The integrand
+//! `min(1, n sf, 1 - prod Phi_sink + C)` is non-increasing, so its left
+//! Riemann sum is an upper bound of the integral; beyond the last grid point
+//! the crude tail is integrated in closed form. The passes for the moments
+//! run at fixed risks ([`MOMENT_RISKS`]), so the moments do not depend on the
+//! problem's risk, and the pointwise smallest survival bound is used.
+//!
+//! For the spread, `Var M <= E[(M - c)^2]` for every `c`, and
+//! `E[(M - c)^2] = int_0^inf 2u (P(M > c + u) + P(M < c - u)) du`. The upper
+//! tail is bounded as above; the lower one by the lower paths of the sinks:
+//! `M` is at least every sink's finish, which is at least the sum of the true
+//! durations and waits along any path into it, so `P(M < y) <=
+//! min_sink P(S_sink < y)`. The bound is taken at `c` equal to the mean's
+//! upper bound and at the midpoint between it and the mean's lower bound
+//! `M(E[D])` (the makespan is a convex function of the durations, so Jensen's
+//! inequality gives `E[M] >= M(E[D])`), whichever is smaller.
+//!
 //! References: C. W. Clark (1961) for the max of Gaussians as a statistical
 //! timing primitive; J. D. Esary, F. Proschan, D. W. Walkup (1967), "Association
 //! of random variables, with applications", Ann. Math. Statist. 38; A. Ehrhard
 //! (1983), "Symetrisation dans l'espace de Gauss", Math. Scand. 53, and
 //! C. Borell (2003) for its extension to all Borel sets.
 
-use crate::evaluation::{Estimate, MakespanSummary, QuantilePoint, REPORTED_LEVELS};
+use crate::estimate::{Estimate, GaussianSummary, MakespanSummary, QuantilePoint, REPORTED_LEVELS};
 use crate::model::Problem;
-use crate::normal::{cdf_upper, inverse_sf, log_cdf, sf, sf_upper};
+use crate::normal::{cdf_upper, inverse_sf, log_cdf, pdf, sf, sf_upper};
 use crate::timing::{Plan, SlotDeadline};
 
 /// Settings of the Gaussian bound.
@@ -722,6 +750,211 @@ impl BoundWorkspace {
     }
 }
 
+/// The overall risks of the passes that bound the makespan's moments (see
+/// the module documentation): large ones, whose short chords are tight in the
+/// bulk, and small ones, whose charges barely add to the far tail. Measured on
+/// generated problems of 25 to 400 jobs, adding 0.3 and 0.05 to 1e-3 and 1e-9
+/// tightens the mean's bound from +1.4% to +5.7% down to +0.6% to +3.1% of the
+/// Monte Carlo mean; finer sets gain under 0.1%.
+pub const MOMENT_RISKS: [f64; 4] = [0.3, 0.05, 1e-3, 1e-9];
+
+/// Grid points per segment of the moment integrals.
+const MOMENT_CELLS: usize = 4096;
+
+/// The survival bound of one pass: `P(M > t) <= 1 - prod Phi_sink(t) + charge`.
+struct PassTail {
+    sinks: Vec<Input>,
+    charge: f64,
+}
+
+/// The crude tail `P(M > t) <= n sf((t - b) / s)` (or `M <= b` when `n = 0`).
+#[derive(Clone, Copy, Debug)]
+struct HardTail {
+    n: f64,
+    b: f64,
+    s: f64,
+}
+
+impl HardTail {
+    fn new(plan: &Plan) -> HardTail {
+        let (means, sds, mins, maxs) = (plan.curve_means(), plan.sds(), plan.mins(), plan.maxs());
+        let mut tail = HardTail {
+            n: 0.0,
+            b: 0.0,
+            s: 0.0,
+        };
+        for slot in 0..plan.len() {
+            // A path enters each slot through one input, so it carries at most
+            // the slot's largest wait.
+            let wait = plan.inputs(slot).1.iter().copied().fold(0.0, f64::max);
+            tail.b += wait;
+            let (m, sd, lo, hi) = (means[slot], sds[slot], mins[slot], maxs[slot]);
+            if sd > 0.0 && m.is_finite() && lo < hi {
+                tail.n += 1.0;
+                tail.b += m.max(lo);
+                tail.s += sd;
+            } else {
+                tail.b += m.clamp(lo, hi);
+            }
+        }
+        tail
+    }
+
+    /// An upper bound of `P(M > t)`.
+    fn survival(&self, t: f64) -> f64 {
+        if self.n == 0.0 {
+            return if t >= self.b { 0.0 } else { 1.0 };
+        }
+        if t <= self.b {
+            1.0
+        } else {
+            (self.n * sf((t - self.b) / self.s)).min(1.0)
+        }
+    }
+
+    /// Where the crude tail falls to `p`.
+    fn level(&self, p: f64) -> f64 {
+        if self.n == 0.0 {
+            self.b
+        } else {
+            self.b + self.s * inverse_sf((p / self.n).min(0.5))
+        }
+    }
+
+    /// `int_t^inf survival` and `int_t^inf 2 (x - c) survival(x) dx`, for `t`
+    /// at or above [`HardTail::level`] of 1/2 (where the bound is below 1).
+    fn integrals(&self, t: f64, c: f64) -> (f64, f64) {
+        if self.n == 0.0 {
+            return (0.0, 0.0);
+        }
+        let z = (t - self.b) / self.s;
+        let (phi, q) = (pdf(z), sf(z));
+        // int_z^inf sf = phi - z sf; int_z^inf x sf(x) dx = ((1 - z^2) sf + z phi) / 2.
+        let first = phi - z * q;
+        let second = 0.5 * ((1.0 - z * z) * q + z * phi);
+        let mean = self.n * self.s * first;
+        let square = 2.0 * self.n * self.s * ((self.b - c) * first + self.s * second);
+        (mean, square.max(0.0))
+    }
+}
+
+/// Upper bounds of the makespan's mean and standard deviation (see the
+/// module documentation), from passes at [`MOMENT_RISKS`].
+pub fn moment_bounds(plan: &Plan, config: &BoundConfig) -> (f64, f64) {
+    if plan.is_empty() {
+        return (0.0, 0.0);
+    }
+    let hard = HardTail::new(plan);
+    if !(hard.b.is_finite() && hard.s.is_finite()) {
+        return (f64::INFINITY, f64::INFINITY);
+    }
+    let mut workspace = BoundWorkspace::default();
+    let mut passes = Vec::with_capacity(MOMENT_RISKS.len());
+    for &risk in &MOMENT_RISKS {
+        let summary = workspace.run(plan, risk, config);
+        passes.push(PassTail {
+            sinks: workspace.sinks.clone(),
+            charge: summary.charge,
+        });
+    }
+    let lower_paths: Vec<LowerPath> = plan
+        .sinks()
+        .iter()
+        .map(|&s| workspace.finish_low[s as usize])
+        .collect();
+    let survival = |t: f64| {
+        passes
+            .iter()
+            .map(|pass| {
+                let log_p: f64 = pass.sinks.iter().map(|x| x.log_cdf(t)).sum();
+                -log_p.exp_m1() + pass.charge
+            })
+            .fold(hard.survival(t), f64::min)
+            .clamp(0.0, 1.0)
+    };
+    let below = |y: f64| {
+        if y <= 0.0 {
+            return 0.0;
+        }
+        lower_paths.iter().map(|l| l.below(y)).fold(1.0, f64::min)
+    };
+
+    // Where the integrands leave 1 and where they become negligible.
+    let last = &passes[passes.len() - 1];
+    // Below every pass's level 1e-15 the bound is 1 to that much; bounding it
+    // by 1 there costs nothing measurable.
+    let start = passes
+        .iter()
+        .map(|pass| product_quantile(&pass.sinks, 1.0 - 1e-15))
+        .fold(f64::INFINITY, f64::min)
+        .max(0.0);
+    let start = if survival(start) >= 1.0 - 1e-9 {
+        start
+    } else {
+        0.0
+    };
+    let hard_end = hard
+        .level(1e-300_f64.max(last.charge * 1e-3))
+        .max(hard.level(0.5));
+    let bulk_end = product_quantile(&last.sinks, 1e-12)
+        .min(hard_end)
+        .max(start);
+    let segments = [(start, bulk_end), (bulk_end, hard_end)];
+
+    // The mean: 1 on [0, start], left Riemann sums, the crude tail's integral.
+    let mut mean = start;
+    for &(a, b) in &segments {
+        let h = (b - a) / MOMENT_CELLS as f64;
+        if h > 0.0 {
+            mean += h
+                * (0..MOMENT_CELLS)
+                    .map(|k| survival(a + k as f64 * h))
+                    .sum::<f64>();
+        }
+    }
+    mean += hard.integrals(hard_end, 0.0).0;
+
+    // The spread, about `c`.
+    let second_moment = |c: f64| {
+        let mut total = 0.0;
+        for &(a, b) in &segments {
+            let (a, b) = (a.max(c), b.max(c));
+            let h = (b - a) / MOMENT_CELLS as f64;
+            if h > 0.0 {
+                total += h
+                    * (0..MOMENT_CELLS)
+                        .map(|k| {
+                            let t = a + k as f64 * h;
+                            2.0 * (t + h - c) * survival(t)
+                        })
+                        .sum::<f64>();
+            }
+        }
+        total += hard.integrals(hard_end.max(c), c).1;
+        // Below `c`: from the lower paths, with everything under `floor` bounded at once.
+        let floor = lower_paths
+            .iter()
+            .map(|l| l.mean - 12.0 * l.var.sqrt())
+            .fold(0.0, f64::max)
+            .min(c);
+        total += c * c * below(floor);
+        let h = (c - floor) / MOMENT_CELLS as f64;
+        if h > 0.0 {
+            total += h
+                * (0..MOMENT_CELLS)
+                    .map(|k| {
+                        let y = floor + k as f64 * h;
+                        2.0 * (c - y) * below(y + h)
+                    })
+                    .sum::<f64>();
+        }
+        total
+    };
+    let jensen = plan.expected_timing().makespan.min(mean);
+    let variance = second_moment(mean).min(second_moment(0.5 * (mean + jensen)));
+    (mean, variance.max(0.0).sqrt())
+}
+
 /// Runs the bound and reports it as an [`Estimate`].
 pub fn estimate(problem: &Problem, plan: &Plan, config: &BoundConfig) -> Estimate {
     let mut workspace = BoundWorkspace::default();
@@ -732,24 +965,27 @@ pub fn estimate(problem: &Problem, plan: &Plan, config: &BoundConfig) -> Estimat
         .map(|p| (p + summary.charge).min(1.0))
         .collect();
     let p_all_met = (1.0 - summary.charge - workspace.p_miss.iter().sum::<f64>()).clamp(0.0, 1.0);
+    let quantiles = REPORTED_LEVELS
+        .iter()
+        .map(|&p| QuantilePoint {
+            p,
+            makespan: workspace.makespan_quantile(p, summary.charge),
+        })
+        .collect();
+    let (mean, sd) = moment_bounds(plan, config);
     Estimate {
-        makespan: MakespanSummary {
-            mean: summary.makespan.mean,
-            sd: summary.makespan.sd(),
-            quantile: summary.quantile,
-        },
+        makespan: MakespanSummary::new(mean, sd, summary.quantile),
         p_miss,
         p_all_met: Some(p_all_met),
-        quantiles: REPORTED_LEVELS
-            .iter()
-            .map(|&p| QuantilePoint {
-                p,
-                makespan: workspace.makespan_quantile(p, summary.charge),
-            })
-            .collect(),
+        quantiles,
         samples: None,
         seed: None,
         charge: summary.charge,
+        dominating_gaussian: Some(GaussianSummary {
+            mean: summary.makespan.mean,
+            sd: summary.makespan.sd(),
+        }),
+        resolution: None,
     }
 }
 

@@ -80,7 +80,7 @@
 //! "Coordinating Human-Robot Teams with Dynamic and Stochastic Task
 //! Proficiencies", ACM THRI 11(1) (2021).
 
-use crate::evaluation::Estimate;
+use crate::estimate::Estimate;
 pub use crate::evaluators::bound::Gaussian;
 use crate::model::Problem;
 use crate::normal::{inverse_cdf, log_cdf};

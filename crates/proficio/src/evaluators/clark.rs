@@ -71,7 +71,7 @@
 //! block-based statistical timing analysis", DAC 2004 (canonical forms and
 //! tightness probabilities).
 
-use crate::evaluation::Estimate;
+use crate::estimate::Estimate;
 use crate::model::Problem;
 use crate::normal::{cdf, clamped_moments, inverse_cdf, pdf, sf};
 use crate::timing::{Plan, SlotDeadline};

@@ -100,7 +100,7 @@
 
 use rayon::prelude::*;
 
-use crate::evaluation::Estimate;
+use crate::estimate::Estimate;
 use crate::model::Problem;
 use crate::normal::{cdf, clamped_moments, sf};
 use crate::timing::{Plan, SlotDeadline};
@@ -905,8 +905,10 @@ fn relative_bound(to: &Dist, low: &Dist, within: f64, h: f64) -> f64 {
 /// true model, and Boole's lower bound of the probability that all are met.
 ///
 /// The makespan's mean and sd are those of the rounded-up grid distribution's
-/// finite part (the `+infinity` mass, typically below `1e-14`, is left out);
-/// they are summaries, not bounds.
+/// finite part (the `+infinity` mass, typically below `1e-14`, is left out).
+/// That distribution is stochastically larger than the makespan, so its mean
+/// is an upper bound of the makespan's mean (up to the mass left out); its sd
+/// is a summary, not a bound.
 pub fn estimate_grid_bound(problem: &Problem, plan: &Plan, config: &GridConfig) -> Estimate {
     let h = grid_step(plan, config);
     let mut pass = Pass::new(plan, h, Rounding::Up);
