@@ -1373,9 +1373,17 @@ fn lego_at_risk(dir: &TempDir, risk: f64) -> PathBuf {
     write(dir, &format!("lego-{risk}.json"), &text)
 }
 
-/// Runs and parses a command that must succeed.
-fn succeeds(dir: &Path, args: &[&str]) -> Value {
-    let output = run_in(dir, args);
+/// `proficio evaluate` of the LEGO cell's schedule at `risk`, with more arguments.
+fn evaluate_at(dir: &TempDir, risk: f64, args: &[&str]) -> Output {
+    let path = lego_at_risk(dir, risk);
+    let mut all = vec!["evaluate", path.to_str().unwrap(), LEGO_SCHEDULE_PATH];
+    all.extend_from_slice(args);
+    run_in(dir.path(), &all)
+}
+
+/// [`evaluate_at`] that must succeed, parsed.
+fn evaluated_at(dir: &TempDir, risk: f64, args: &[&str]) -> Value {
+    let output = evaluate_at(dir, risk, args);
     assert_status(&output, 0);
     parse_json(&output)
 }
@@ -1387,18 +1395,10 @@ fn succeeds(dir: &Path, args: &[&str]) -> Value {
 #[test]
 fn bound_reports_a_bound_of_the_makespan_mean_at_every_risk() {
     let dir = TempDir::new().unwrap();
-    let path = lego_at_risk(&dir, 0.05);
-    let mc = succeeds(
-        dir.path(),
-        &[
-            "evaluate",
-            path.to_str().unwrap(),
-            LEGO_SCHEDULE_PATH,
-            "--method",
-            "montecarlo",
-            "--samples",
-            "200000",
-        ],
+    let mc = evaluated_at(
+        &dir,
+        0.05,
+        &["--method", "montecarlo", "--samples", "200000"],
     );
     let (mc_mean, se) = (
         number(&mc, "/makespan/mean"),
@@ -1407,11 +1407,7 @@ fn bound_reports_a_bound_of_the_makespan_mean_at_every_risk() {
     let mut means = Vec::new();
     let mut gaussian_means = Vec::new();
     for risk in [0.05, 1e-3, 1e-6, 1e-12] {
-        let path = lego_at_risk(&dir, risk);
-        let bound = succeeds(
-            dir.path(),
-            &["evaluate", path.to_str().unwrap(), LEGO_SCHEDULE_PATH],
-        );
+        let bound = evaluated_at(&dir, risk, &[]);
         let mean = number(&bound, "/makespan/mean");
         assert!(
             mean >= mc_mean - 3.0 * se && mean <= mc_mean * 1.01,
@@ -1424,5 +1420,34 @@ fn bound_reports_a_bound_of_the_makespan_mean_at_every_risk() {
     assert!(
         gaussian_means.windows(2).all(|w| w[0] < w[1]),
         "the dominating Gaussian widens as the risk falls: {gaussian_means:?}"
+    );
+}
+
+/// The second report: at risk 1e-12 a million samples gave the largest
+/// sample as the "quantile". It is `null` now, with the reason in the JSON and
+/// on stderr, and the deadline never missed gets its upper confidence limit.
+#[test]
+fn montecarlo_beyond_its_resolution_says_so() {
+    let dir = TempDir::new().unwrap();
+    let output = evaluate_at(
+        &dir,
+        1e-12,
+        &["--method", "montecarlo", "--samples", "20000"],
+    );
+    assert_status(&output, 0);
+    let value = parse_json(&output);
+    assert!(value["makespan"]["quantile"].is_null(), "{value:#}");
+    let reason = value["makespan"]["quantile_reason"]
+        .as_str()
+        .unwrap_or_else(|| panic!("a reason: {value:#}"));
+    assert!(reason.contains("samples above it"), "{reason}");
+    assert!(stderr(&output).contains(reason), "{}", describe(&output));
+    let p_miss = number(&value, "/deadlines/0/p_miss");
+    assert!(p_miss > 0.0, "{value:#}");
+    assert_eq!(value["resolution"]["confidence"], json!(0.95), "{value:#}");
+    assert_eq!(
+        value["resolution"]["p_miss_upper_limits"],
+        json!([0]),
+        "{value:#}"
     );
 }

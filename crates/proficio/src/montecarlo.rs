@@ -5,14 +5,27 @@
 //! predecessors and agents are sampled exactly. Samples are cut into fixed
 //! chunks of [`CHUNK`]; chunk `i` uses ChaCha8 stream `i` of the seed, so the
 //! result is the same whatever the number of threads that rayon uses.
+//!
+//! **Resolution.** `n` samples cannot estimate a quantile at a level with
+//! fewer than [`RESOLUTION_SAMPLES`] of them above it, nor a probability
+//! observed fewer than that many times. Such a quantile is not finite
+//! (written `null`), with the reason in [`MakespanSummary::quantile_reason`];
+//! such a miss probability is replaced by its one-sided upper confidence limit
+//! at [`UPPER_LIMIT_CONFIDENCE`] ([`crate::stats::binomial_upper_limit`]), never
+//! by 0, and `p_all_met` by the matching lower limit. [`Resolution`] lists them.
+//!
+//! **Cost.** Time `O(samples x (jobs + precedences + deadlines))`; memory one
+//! makespan per sample (8 bytes) plus two arrays of the plan's length per
+//! thread.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
 
-use crate::estimate::{Estimate, MakespanSummary, QuantilePoint};
+use crate::estimate::{Estimate, MakespanSummary, QuantilePoint, Resolution};
 use crate::model::Problem;
+use crate::stats::binomial_upper_limit;
 use crate::timing::Plan;
 
 /// Samples per chunk (one random stream each).
@@ -20,6 +33,13 @@ pub const CHUNK: usize = 4096;
 
 /// Default number of samples.
 pub const DEFAULT_SAMPLES: usize = 100_000;
+
+/// A quantile needs at least this many samples above it, and a probability
+/// this many observed events, to be estimated (see the module documentation).
+pub const RESOLUTION_SAMPLES: u64 = 10;
+
+/// The confidence of the upper limits that replace unresolved miss probabilities.
+pub const UPPER_LIMIT_CONFIDENCE: f64 = 0.95;
 
 /// Quantile levels reported besides `1 - risk`.
 const REPORTED_LEVELS: [f64; 5] = [0.5, 0.9, 0.95, 0.99, 0.999];
@@ -151,26 +171,84 @@ pub fn estimate_montecarlo(problem: &Problem, plan: &Plan, config: MonteCarlo) -
         0.0
     };
     makespans.sort_unstable_by(f64::total_cmp);
+    let samples = config.samples as u64;
+    let mut notes = Vec::new();
     let level = 1.0 - problem.risk();
-    let mut makespan =
-        MakespanSummary::new(mean, variance.sqrt(), empirical_quantile(&makespans, level));
+    let mut makespan = MakespanSummary::new(mean, variance.sqrt(), f64::NAN);
     makespan.mean_se = Some((variance / n).sqrt());
-    makespan.quantile_se = Some(quantile_standard_error(&makespans, level, 0.01));
+    match unresolved_quantile(samples, level) {
+        None => {
+            makespan.quantile = empirical_quantile(&makespans, level);
+            makespan.quantile_se = Some(quantile_standard_error(&makespans, level, 0.01));
+        }
+        Some(reason) => {
+            notes.push(format!("makespan quantile: {reason}"));
+            makespan.quantile_reason = Some(reason);
+        }
+    }
+    let quantiles = REPORTED_LEVELS
+        .iter()
+        .map(|&p| QuantilePoint {
+            p,
+            makespan: match unresolved_quantile(samples, p) {
+                None => empirical_quantile(&makespans, p),
+                Some(_) => f64::NAN,
+            },
+        })
+        .collect();
+    let mut p_miss_upper_limits = Vec::new();
+    let p_miss = misses
+        .iter()
+        .enumerate()
+        .map(|(d, &m)| {
+            if m >= RESOLUTION_SAMPLES {
+                return m as f64 / n;
+            }
+            let limit = binomial_upper_limit(m, samples, UPPER_LIMIT_CONFIDENCE);
+            notes.push(format!(
+                "deadline {d}: missed in {m} of {samples} samples, too few to estimate; \
+                 p_miss is the {}% upper confidence limit {limit:.3e}",
+                100.0 * UPPER_LIMIT_CONFIDENCE
+            ));
+            p_miss_upper_limits.push(d);
+            limit
+        })
+        .collect();
+    let p_all_met = if any_missed >= RESOLUTION_SAMPLES || misses.is_empty() {
+        1.0 - any_missed as f64 / n
+    } else {
+        1.0 - binomial_upper_limit(any_missed, samples, UPPER_LIMIT_CONFIDENCE)
+    };
+    let resolution = (!notes.is_empty()).then_some(Resolution {
+        confidence: UPPER_LIMIT_CONFIDENCE,
+        p_miss_upper_limits,
+        notes,
+    });
     Estimate {
         makespan,
-        p_miss: misses.iter().map(|&m| m as f64 / n).collect(),
-        p_all_met: Some(1.0 - any_missed as f64 / n),
-        quantiles: REPORTED_LEVELS
-            .iter()
-            .map(|&p| QuantilePoint {
-                p,
-                makespan: empirical_quantile(&makespans, p),
-            })
-            .collect(),
+        p_miss,
+        p_all_met: Some(p_all_met),
+        quantiles,
         samples: Some(config.samples),
         seed: Some(config.seed),
         charge: 0.0,
         dominating_gaussian: None,
-        resolution: None,
+        resolution,
     }
+}
+
+/// Why `samples` samples cannot estimate the quantile at `level`, if they
+/// cannot: fewer than [`RESOLUTION_SAMPLES`] of them lie above it.
+pub fn unresolved_quantile(samples: u64, level: f64) -> Option<String> {
+    let rank = ((level * samples as f64).ceil() as u64).clamp(1, samples);
+    let above = samples - rank;
+    if above >= RESOLUTION_SAMPLES {
+        return None;
+    }
+    let needed = (RESOLUTION_SAMPLES as f64 / (1.0 - level)).ceil();
+    Some(format!(
+        "the {level} quantile has {above} of {samples} samples above it, fewer than \
+         {RESOLUTION_SAMPLES}; it needs about {needed:.1e} samples (--samples), or a bound \
+         (--method bound)"
+    ))
 }

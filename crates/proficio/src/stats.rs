@@ -635,6 +635,49 @@ pub fn wilcoxon_signed_rank(differences: &[f64]) -> Wilcoxon {
     }
 }
 
+/// The one-sided upper confidence limit of a binomial proportion after `k`
+/// successes in `n` trials (Clopper and Pearson 1934): the `p` at which
+/// `P(Bin(n, p) <= k) = 1 - confidence`, so that the true proportion is below
+/// it with at least that confidence. For `k = 0` it is `1 - (1 -
+/// confidence)^(1/n)`, about `3 / n` at 95% (the "rule of three").
+///
+/// Meant for small `k` (the cdf is summed term by term); found by bisection
+/// to a relative `1e-12`.
+pub fn binomial_upper_limit(k: u64, n: u64, confidence: f64) -> f64 {
+    if n == 0 || k >= n {
+        return 1.0;
+    }
+    let alpha = 1.0 - confidence;
+    if k == 0 {
+        return -(alpha.ln() / n as f64).exp_m1();
+    }
+    let (nf, ln_n_fact) = (n as f64, libm::lgamma(n as f64 + 1.0));
+    let cdf = |p: f64| {
+        let (ln_p, ln_q) = (p.ln(), (-p).ln_1p());
+        (0..=k)
+            .map(|i| {
+                let i = i as f64;
+                let ln_choose = ln_n_fact - libm::lgamma(i + 1.0) - libm::lgamma(nf - i + 1.0);
+                (ln_choose + i * ln_p + (nf - i) * ln_q).exp()
+            })
+            .sum::<f64>()
+    };
+    // The cdf falls as p grows: bisect on a log scale between k / n and 1.
+    let (mut lo, mut hi) = (k as f64 / nf, 1.0f64);
+    for _ in 0..200 {
+        let mid = (lo * hi).sqrt();
+        if cdf(mid) > alpha {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-12 * hi {
+            break;
+        }
+    }
+    hi
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1013,5 +1056,22 @@ mod tests {
         let s = wilcoxon_signed_rank(&[1.0, -1.0, 2.0, -2.0, 3.0, -3.0]);
         assert!(s.p_value > 0.9, "{s:?}");
         assert_eq!(wilcoxon_signed_rank(&[0.0, 0.0]).p_value, 1.0);
+    }
+
+    #[test]
+    fn binomial_upper_limits_solve_their_defining_equation() {
+        // No miss in n trials: 1 - 0.05^(1/n), about 3 / n.
+        let p = binomial_upper_limit(0, 100_000, 0.95);
+        assert!((p - (1.0 - 0.05f64.powf(1e-5))).abs() < 1e-15, "{p}");
+        assert!((p * 1e5 - 2.9957).abs() < 1e-3, "{p}");
+        // One in ten: P(Bin(10, p) <= 1) = (1 - p)^10 + 10 p (1 - p)^9 = 0.05, at
+        // 0.3942 (the one-sided 95% Clopper-Pearson limit, as tabulated).
+        let p = binomial_upper_limit(1, 10, 0.95);
+        let cdf = (1.0 - p).powi(10) + 10.0 * p * (1.0 - p).powi(9);
+        assert!((cdf - 0.05).abs() < 1e-10, "{cdf}");
+        assert!((p - 0.3942).abs() < 1e-4, "{p}");
+        // Nine in a million: near the Poisson limit chi2(0.95, 20) / 2 / n = 15.705 / n.
+        let p = binomial_upper_limit(9, 1_000_000, 0.95);
+        assert!((p * 1e6 - 15.705).abs() < 0.01, "{p}");
     }
 }

@@ -519,3 +519,79 @@ fn no_sample_is_shorter_than_the_all_minimum_makespan() {
     let shortest = raw.makespans.iter().copied().fold(f64::INFINITY, f64::min);
     assert!(shortest >= floor, "sample {shortest} below floor {floor}");
 }
+
+// ---------------------------------------------------------------------------
+// Resolution: what a number of samples cannot estimate.
+// ---------------------------------------------------------------------------
+
+/// One job `N(100, 10^2)` at risk 1e-9, with a deadline 10 sd out (missed with
+/// probability 7.6e-24) and one at the mean (missed half the time).
+fn far_tail() -> (Problem, Plan) {
+    compile(
+        r#"{
+          "version": 1,
+          "risk": 1e-9,
+          "agents": [{"id": "ann", "kind": "human"}],
+          "skills": [{"agent": "ann", "task": "weld", "c": 100, "k": 0, "beta": 0, "sd": 10}],
+          "jobs": [{"id": "w", "task": "weld"}],
+          "deadlines": [{"job": "w", "by": 200}, {"job": "w", "by": 100}]
+        }"#,
+        r#"{"version": 1, "agents": {"ann": ["w"]}}"#,
+    )
+}
+
+#[test]
+fn a_quantile_beyond_the_samples_resolution_is_null_with_the_reason() {
+    let (problem, plan) = far_tail();
+    let samples = 5000;
+    let eval = run(&problem, &plan, samples, 1);
+    // The 1 - 1e-9 quantile has no sample above it.
+    assert!(eval.makespan.quantile.is_nan(), "{:?}", eval.makespan);
+    assert!(eval.makespan.quantile_se.is_none());
+    let reason = eval.makespan.quantile_reason.as_deref().expect("a reason");
+    assert!(reason.contains("0 of 5000 samples above it"), "{reason}");
+    let json = serde_json::to_value(&eval).unwrap();
+    assert!(json["makespan"]["quantile"].is_null(), "{json:#}");
+    // 0.999 has 5 samples above it (unresolved), 0.99 has 50 (resolved).
+    assert!(quantile_at(&eval, 0.999).is_nan());
+    assert!((quantile_at(&eval, 0.99) - (100.0 + 10.0 * 2.326_347_874_040_840_8)).abs() < 3.0);
+    // The mean is resolved whatever the level: within 3 standard errors of 100.
+    let se = eval
+        .makespan
+        .mean_se
+        .expect("Monte Carlo gives the mean's error");
+    assert_within("mean", eval.makespan.mean, 100.0, se);
+}
+
+#[test]
+fn a_miss_probability_below_the_resolution_is_its_upper_confidence_limit() {
+    let (problem, plan) = far_tail();
+    let samples = 5000;
+    let eval = run(&problem, &plan, samples, 2);
+    // Never missed: not 0, but the 95% limit 1 - 0.05^(1/n) (about 3 / n), which
+    // is above the deadline's share of the risk, so it is not shown to be met.
+    let limit = 1.0 - 0.05f64.powf(1.0 / samples as f64);
+    assert!(
+        (eval.deadlines[0].p_miss - limit).abs() < 1e-15,
+        "{:?}",
+        eval.deadlines[0]
+    );
+    assert!(!eval.deadlines[0].met);
+    // Missed about half the time: the plain estimate, within its binomial error.
+    assert_within(
+        "p_miss at the mean",
+        eval.deadlines[1].p_miss,
+        0.5,
+        binomial_se(0.5, samples),
+    );
+    let resolution = eval
+        .resolution
+        .as_ref()
+        .expect("the resolution is reported");
+    assert_eq!(resolution.confidence, 0.95);
+    assert_eq!(resolution.p_miss_upper_limits, vec![0]);
+    assert_eq!(resolution.notes.len(), 2, "{:?}", resolution.notes);
+    // With enough misses everything is an estimate and nothing is noted.
+    let c = chain();
+    assert!(run(&c.problem, &c.plan, 20_000, 3).resolution.is_none());
+}

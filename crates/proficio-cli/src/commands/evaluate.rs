@@ -48,5 +48,13 @@ pub fn run(args: &EvaluateArgs) -> Result<(), Failure> {
         },
         ..EvaluateOptions::default()
     };
-    print_json(&evaluation::evaluate(&problem, &plan, method, &options))
+    let evaluation = evaluation::evaluate(&problem, &plan, method, &options);
+    // What the samples cannot resolve is in the JSON too; say it where a
+    // person reading the terminal sees it.
+    if let Some(resolution) = &evaluation.resolution {
+        for note in &resolution.notes {
+            eprintln!("note: {note}");
+        }
+    }
+    print_json(&evaluation)
 }
