@@ -430,6 +430,35 @@ pub struct EvaluateArgs {
     /// so that the smallest duration sd spans 8 cells].
     #[arg(long)]
     pub grid_step: Option<f64>,
+    /// The most memory that `quadrature` and `grid-bound` may take (bytes, or
+    /// with a suffix K, M, G: binary units). The automatic grid step is
+    /// coarsened to fit; a problem that fits no acceptable step is refused.
+    #[arg(long, default_value = "2G", value_parser = parse_bytes)]
+    pub memory_budget: u64,
+}
+
+/// A size in bytes: a whole number, optionally with a suffix K, M or G (binary units).
+fn parse_bytes(text: &str) -> Result<u64, String> {
+    let trimmed = text.trim();
+    let (digits, unit) = match trimmed.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => (&trimmed[..i], c.to_ascii_uppercase()),
+        _ => (trimmed, 'B'),
+    };
+    let shift = match unit {
+        'B' => 0,
+        'K' => 10,
+        'M' => 20,
+        'G' => 30,
+        _ => return Err(format!("unknown unit `{unit}` (use K, M or G)")),
+    };
+    let value: u64 = digits
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{text}` is not a whole number of bytes (with K, M or G)"))?;
+    value
+        .checked_mul(1u64 << shift)
+        .filter(|&bytes| bytes > 0)
+        .ok_or_else(|| format!("`{text}` must be positive and below 2^64 bytes"))
 }
 
 /// Arguments of `show`.

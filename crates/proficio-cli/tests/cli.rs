@@ -1451,3 +1451,94 @@ fn montecarlo_beyond_its_resolution_says_so() {
         "{value:#}"
     );
 }
+
+/// A chain of `jobs` jobs alternating between a person and a robot, written
+/// into `dir` as `chain.json` and `chain.schedule.json`.
+fn long_chain(dir: &TempDir, jobs: usize) -> (PathBuf, PathBuf) {
+    let task = |j: usize| {
+        if j.is_multiple_of(2) {
+            "assemble"
+        } else {
+            "fetch"
+        }
+    };
+    let problem = json!({
+        "version": 1,
+        "agents": [{"id": "ann", "kind": "human"}, {"id": "bot", "kind": "robot"}],
+        "skills": [
+            {"agent": "ann", "task": "assemble", "c": 25, "k": 10, "beta": 0.01, "sd": 4},
+            {"agent": "bot", "task": "fetch", "c": 12, "k": 0, "beta": 0, "sd": 1}
+        ],
+        "jobs": (0..jobs).map(|j| json!({"id": format!("j{j}"), "task": task(j)})).collect::<Vec<_>>(),
+        "precedence": (1..jobs)
+            .map(|j| json!({"before": format!("j{}", j - 1), "after": format!("j{j}")}))
+            .collect::<Vec<_>>(),
+    });
+    let on = |parity: usize| {
+        (0..jobs)
+            .filter(|j| j % 2 == parity)
+            .map(|j| format!("j{j}"))
+            .collect::<Vec<_>>()
+    };
+    let schedule = json!({"version": 1, "agents": {"ann": on(0), "bot": on(1)}});
+    (
+        write(dir, "chain.json", &problem.to_string()),
+        write(dir, "chain.schedule.json", &schedule.to_string()),
+    )
+}
+
+/// The third report: the grid methods aborted (signal 6, no message)
+/// when a long chain's grid reached 6 GB. Now each fits its memory budget or
+/// refuses with what it would need and what to use instead, exit status 2.
+#[test]
+fn grid_methods_on_a_long_chain_fit_their_budget_or_refuse_clearly() {
+    let dir = TempDir::new().unwrap();
+    let on_chain = |jobs: usize, method: &str, budget: &str| {
+        let (problem, schedule) = long_chain(&dir, jobs);
+        let (problem, schedule) = (problem.to_str().unwrap(), schedule.to_str().unwrap());
+        let args = [
+            "evaluate",
+            problem,
+            schedule,
+            "--method",
+            method,
+            "--memory-budget",
+            budget,
+        ];
+        run_in(dir.path(), &args)
+    };
+    for method in ["quadrature", "grid-bound"] {
+        let output = on_chain(3000, method, "16M");
+        assert_status(&output, 2);
+        let message = stderr(&output);
+        for fragment in [
+            method,
+            "memory budget of 16.0 MiB",
+            "would need about",
+            "--method bound",
+        ] {
+            assert!(
+                message.contains(fragment),
+                "{fragment}: {}",
+                describe(&output)
+            );
+        }
+        // A shorter chain fits a modest budget, coarsening the step if it must.
+        let output = on_chain(300, method, "64M");
+        assert_status(&output, 0);
+        assert!(number(&parse_json(&output), "/makespan/quantile") > 0.0);
+    }
+    let (problem, schedule) = long_chain(&dir, 300);
+    let (problem, schedule) = (problem.to_str().unwrap(), schedule.to_str().unwrap());
+    // A budget that is not a size is a usage error.
+    let output = run_in(
+        dir.path(),
+        &["evaluate", problem, schedule, "--memory-budget", "lots"],
+    );
+    assert_status(&output, 2);
+    assert!(
+        stderr(&output).contains("--memory-budget"),
+        "{}",
+        describe(&output)
+    );
+}

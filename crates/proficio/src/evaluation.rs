@@ -176,7 +176,10 @@ pub struct Evaluation {
 }
 
 /// The deterministic estimate with expected durations: each deadline is
-/// missed with probability 0 or 1, and the makespan has no spread.
+/// missed with probability 0 or 1, and the makespan has no spread. Its mean is
+/// a lower bound of the makespan's mean (the makespan is a convex function of
+/// the durations, so Jensen's inequality applies). Cost: one timing pass,
+/// `O(jobs + precedences)` time and `O(jobs)` memory.
 pub fn estimate_mean(plan: &Plan) -> Estimate {
     let timing = plan.expected_timing();
     let p_miss: Vec<f64> = timing
@@ -218,25 +221,83 @@ pub fn evaluate_montecarlo(problem: &Problem, plan: &Plan, config: MonteCarlo) -
     )
 }
 
-/// What the chosen method computes of a plan, before the risk is split.
+/// An evaluation that a method refuses to run.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum EvaluateError {
+    /// A grid method would exceed its memory budget.
+    TooLarge {
+        /// The method.
+        method: Method,
+        /// What it would need.
+        source: grid::GridError,
+    },
+}
+
+impl std::fmt::Display for EvaluateError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EvaluateError::TooLarge { method, source } => {
+                write!(f, "--method {}: {source}", method.as_str())
+            }
+        }
+    }
+}
+
+impl std::error::Error for EvaluateError {}
+
+/// What the chosen method computes of a plan, before the risk is split, or
+/// why it refuses to (only the grid methods do, over their memory budget).
+pub fn try_estimate(
+    problem: &Problem,
+    plan: &Plan,
+    method: Method,
+    options: &EvaluateOptions,
+) -> Result<Estimate, EvaluateError> {
+    let refused = |source| EvaluateError::TooLarge { method, source };
+    Ok(match method {
+        Method::Mean => estimate_mean(plan),
+        Method::MonteCarlo => estimate_montecarlo(problem, plan, options.montecarlo),
+        Method::Bound => bound::estimate(problem, plan, &options.bound),
+        Method::BoundPaper => bound_paper::estimate(problem, plan),
+        Method::GridBound => {
+            grid::try_estimate_grid_bound(problem, plan, &options.grid).map_err(refused)?
+        }
+        Method::Clark => clark::estimate(problem, plan),
+        Method::Quadrature => {
+            grid::try_estimate_quadrature(problem, plan, &options.grid).map_err(refused)?
+        }
+    })
+}
+
+/// What the chosen method computes of a plan, before the risk is split, with
+/// no memory budget (`options.grid.memory_budget` is ignored; see
+/// [`try_estimate`]).
 pub fn estimate(
     problem: &Problem,
     plan: &Plan,
     method: Method,
     options: &EvaluateOptions,
 ) -> Estimate {
-    match method {
-        Method::Mean => estimate_mean(plan),
-        Method::MonteCarlo => estimate_montecarlo(problem, plan, options.montecarlo),
-        Method::Bound => bound::estimate(problem, plan, &options.bound),
-        Method::BoundPaper => bound_paper::estimate(problem, plan),
-        Method::GridBound => grid::estimate_grid_bound(problem, plan, &options.grid),
-        Method::Clark => clark::estimate(problem, plan),
-        Method::Quadrature => grid::estimate_quadrature(problem, plan, &options.grid),
-    }
+    let mut unlimited = *options;
+    unlimited.grid.memory_budget = None;
+    try_estimate(problem, plan, method, &unlimited)
+        .expect("without a memory budget no method refuses")
 }
 
-/// Evaluates a plan with the chosen method.
+/// Evaluates a plan with the chosen method, or says why the method refuses.
+pub fn try_evaluate(
+    problem: &Problem,
+    plan: &Plan,
+    method: Method,
+    options: &EvaluateOptions,
+) -> Result<Evaluation, EvaluateError> {
+    let estimate = try_estimate(problem, plan, method, options)?;
+    Ok(finish(problem, method, estimate, options.allocation))
+}
+
+/// Evaluates a plan with the chosen method, with no memory budget (see
+/// [`estimate`] and [`try_evaluate`]).
 pub fn evaluate(
     problem: &Problem,
     plan: &Plan,

@@ -44,11 +44,13 @@ pub fn run(args: &EvaluateArgs) -> Result<(), Failure> {
         },
         grid: GridConfig {
             step: args.grid_step,
+            memory_budget: Some(args.memory_budget),
             ..GridConfig::default()
         },
         ..EvaluateOptions::default()
     };
-    let evaluation = evaluation::evaluate(&problem, &plan, method, &options);
+    let evaluation = evaluation::try_evaluate(&problem, &plan, method, &options)
+        .map_err(|refusal| Failure::Usage(refusal.to_string()))?;
     // What the samples cannot resolve is in the JSON too; say it where a
     // person reading the terminal sees it.
     if let Some(resolution) = &evaluation.resolution {

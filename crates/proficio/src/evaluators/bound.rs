@@ -101,6 +101,13 @@
 //! `M(E[D])` (the makespan is a convex function of the durations, so Jensen's
 //! inequality gives `E[M] >= M(E[D])`), whichever is smaller.
 //!
+//! **Cost.** One pass is `O(jobs + precedences)` time (a few `erfc` calls per
+//! max on the fast path, a short Newton iteration on the general one) and
+//! `O(jobs)` memory (two Gaussians and two lower paths per slot, about 100
+//! bytes). An evaluation runs up to two passes for the quantile and the
+//! deadlines, and two for each of the [`MOMENT_RISKS`] for the moments, plus
+//! `O(MOMENT_CELLS x sinks)` for their integrals.
+//!
 //! References: C. W. Clark (1961) for the max of Gaussians as a statistical
 //! timing primitive; J. D. Esary, F. Proschan, D. W. Walkup (1967), "Association
 //! of random variables, with applications", Ann. Math. Statist. 38; A. Ehrhard

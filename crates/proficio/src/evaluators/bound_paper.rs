@@ -74,6 +74,9 @@
 //! duration's Gaussian differ from the clamped duration. The relative deadline
 //! ignores the spread of `start(from)` and its correlation with `finish(to)`.
 //!
+//! **Cost.** `O(jobs + precedences)` Gaussians, each max with up to 1000
+//! iterations of 12 cdf products over its inputs; `O(jobs)` memory.
+//!
 //! Reference: R. Liu, M. Natarajan, M. C. Gombolay, "Human-Robot Team
 //! Coordination with Dynamic and Latent Human Task Proficiencies: Scheduling
 //! with Learning Curves" (arXiv:2007.01921, 2020), and its journal version

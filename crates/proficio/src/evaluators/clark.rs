@@ -65,6 +65,11 @@
 //! (their right skew is lost). Use `bound` for a guarantee and `montecarlo`
 //! for the truth.
 //!
+//! **Cost.** A canonical form is dense over the sources that existed when it
+//! was made, so a slot costs `O(sources so far)` time and each live form that
+//! much memory: `O(jobs^2)` time on a long chain (every job adds a source),
+//! and memory `O(live frontier x jobs)` (the frontier is small on a chain).
+//!
 //! References: C. E. Clark (1961), "The greatest of a finite set of random
 //! variables", Operations Research 9(2), 145-162; C. Visweswariah, K. Ravindran,
 //! K. Kalafala, S. G. Walker, S. Narayan (2004), "First-order incremental

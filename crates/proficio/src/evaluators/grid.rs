@@ -97,6 +97,19 @@
 //!
 //! Relative deadlines under quadrature treat `finish(to)` and `start(from)` as
 //! independent (see [`estimate_quadrature`]).
+//!
+//! # Cost and the memory budget
+//!
+//! Time: `sum over slots of (window cells) x (kernel cells)` multiply-adds,
+//! the kernel spanning `18 sd / h` cells. Memory: every finish's window is
+//! kept to the end, `8` bytes a cell. A window spans about `18` sds of its
+//! finish, so [`predicted_bytes`] estimates the peak from each finish's
+//! variance along its most variable path into it (twice over, for the
+//! transient buffers and `grid-bound`'s lower paths). With a
+//! [`GridConfig::memory_budget`], [`budgeted_step`] coarsens the automatic
+//! step until the prediction fits, and refuses ([`GridError`]) when that
+//! would take the step beyond the smallest duration sd (the discretisation
+//! would then dominate the answer) or when an explicit step does not fit.
 
 use rayon::prelude::*;
 
@@ -130,6 +143,9 @@ pub struct GridConfig {
     /// automatic (a value that is not finite and positive means
     /// [`DEFAULT_CELLS_PER_SD`]).
     pub cells_per_sd: f64,
+    /// The most memory the grid may take, in bytes (`None`: no limit); see
+    /// [`budgeted_step`].
+    pub memory_budget: Option<u64>,
 }
 
 impl Default for GridConfig {
@@ -137,6 +153,7 @@ impl Default for GridConfig {
         GridConfig {
             step: None,
             cells_per_sd: DEFAULT_CELLS_PER_SD,
+            memory_budget: None,
         }
     }
 }
@@ -173,6 +190,168 @@ pub fn grid_step(plan: &Plan, config: &GridConfig) -> f64 {
     };
     let h = wanted.max(floor);
     if h.is_finite() && h > 0.0 { h } else { 1.0 }
+}
+
+/// A grid evaluation that would not fit its memory budget.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum GridError {
+    /// The grid needs more memory than the budget at any acceptable step.
+    TooLarge {
+        /// The step that the configuration asked for (explicit or automatic), seconds.
+        step: f64,
+        /// The memory predicted at that step, bytes.
+        needed: u64,
+        /// The budget, bytes.
+        budget: u64,
+        /// The step that would fit the budget, seconds (infinite if none would).
+        fitting_step: f64,
+        /// The smallest positive duration sd, seconds (the coarsest acceptable
+        /// automatic step).
+        sd_min: f64,
+    },
+    /// The grid outgrew the budget while running (the prediction was short).
+    Exceeded {
+        /// The step, seconds.
+        step: f64,
+        /// The budget, bytes.
+        budget: u64,
+        /// Slots done when the budget ran out, of `slots`.
+        done: usize,
+        /// Slots in the plan.
+        slots: usize,
+    },
+}
+
+impl std::fmt::Display for GridError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GridError::Exceeded {
+                step,
+                budget,
+                done,
+                slots,
+            } => write!(
+                f,
+                "the grid outgrew the memory budget of {} at a step of {step:.3e} s after {done} \
+                 of {slots} jobs. Raise --memory-budget, choose a coarser --grid-step, or use \
+                 --method bound, clark or montecarlo, whose memory grows only linearly with the \
+                 jobs",
+                bytes_text(*budget)
+            ),
+            GridError::TooLarge {
+                step,
+                needed,
+                budget,
+                fitting_step,
+                sd_min,
+            } => {
+                write!(
+                    f,
+                    "the grid would need about {} at a step of {step:.3e} s, more than the memory \
+                     budget of {}; ",
+                    bytes_text(*needed),
+                    bytes_text(*budget)
+                )?;
+                if fitting_step.is_finite() {
+                    write!(
+                        f,
+                        "a step fitting the budget ({fitting_step:.3e} s) is coarser than the \
+                         smallest duration sd ({sd_min:.3e} s). "
+                    )?;
+                } else {
+                    write!(f, "no step fits it. ")?;
+                }
+                write!(
+                    f,
+                    "Raise --memory-budget, choose --grid-step, or use --method bound, clark or \
+                     montecarlo, whose memory grows only linearly with the jobs"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for GridError {}
+
+/// Bytes in words (binary units).
+fn bytes_text(bytes: u64) -> String {
+    let b = bytes as f64;
+    if b >= (1u64 << 30) as f64 {
+        format!("{:.1} GiB", b / (1u64 << 30) as f64)
+    } else {
+        format!("{:.1} MiB", b / (1u64 << 20) as f64)
+    }
+}
+
+/// Bytes that [`Dist`] headers and bookkeeping take per slot, besides cells.
+const BYTES_PER_SLOT: f64 = 128.0;
+
+/// The predicted peak memory of a grid evaluation at step `h`, bytes: `8`
+/// bytes per cell of every finish's window (about `18` sds of the finish,
+/// taking the variance along its most variable input path), twice over.
+pub fn predicted_bytes(plan: &Plan, h: f64) -> f64 {
+    let (span, slots) = window_span(plan);
+    2.0 * 8.0 * (span / h + 2.0 * slots) + BYTES_PER_SLOT * slots
+}
+
+/// `sum over slots of 2 KERNEL_SDS sd(finish)` with each finish's variance
+/// taken along its most variable input path, and the number of slots.
+fn window_span(plan: &Plan) -> (f64, f64) {
+    let (means, sds, mins, maxs) = (plan.curve_means(), plan.sds(), plan.mins(), plan.maxs());
+    let mut var = vec![0.0f64; plan.len()];
+    let mut span = 0.0;
+    for s in 0..plan.len() {
+        let start = plan
+            .inputs(s)
+            .0
+            .iter()
+            .map(|&p| var[p as usize])
+            .fold(0.0, f64::max);
+        let own = clamped_moments(means[s], sds[s], mins[s], maxs[s]).1;
+        var[s] = start + if own.is_finite() { own } else { 0.0 };
+        span += 2.0 * KERNEL_SDS * var[s].sqrt();
+    }
+    (span, plan.len() as f64)
+}
+
+/// The step for `plan` within the configuration's memory budget: the step of
+/// [`grid_step`] when it fits (or without a budget), else the automatic step
+/// coarsened until the prediction of [`predicted_bytes`] fits, if that keeps
+/// it within the smallest duration sd.
+pub fn budgeted_step(plan: &Plan, config: &GridConfig) -> Result<f64, GridError> {
+    let h = grid_step(plan, config);
+    let Some(budget) = config.memory_budget else {
+        return Ok(h);
+    };
+    let needed = predicted_bytes(plan, h);
+    if needed <= budget as f64 {
+        return Ok(h);
+    }
+    let (span, slots) = window_span(plan);
+    let room = budget as f64 / 16.0 - 2.0 * slots - BYTES_PER_SLOT * slots / 16.0;
+    let fitting = if room > 0.0 {
+        (span / room).max(h)
+    } else {
+        f64::INFINITY
+    };
+    let sd_min = plan
+        .sds()
+        .iter()
+        .copied()
+        .filter(|&sd| sd > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let explicit = matches!(config.step, Some(step) if step.is_finite() && step > 0.0);
+    if !explicit && fitting.is_finite() && fitting <= sd_min {
+        return Ok(fitting);
+    }
+    Err(GridError::TooLarge {
+        step: h,
+        needed: needed.min(u64::MAX as f64) as u64,
+        budget,
+        fitting_step: fitting,
+        sd_min,
+    })
 }
 
 /// The expected-duration makespan plus 9 sds of the summed durations.
@@ -584,6 +763,10 @@ struct Pass<'a> {
     pad: Vec<f64>,
     /// The kernel, reversed.
     rev: Vec<f64>,
+    /// Bytes that the kept distributions may take (`None`: no limit).
+    budget: Option<u64>,
+    /// Bytes that the kept distributions take.
+    used: u64,
 }
 
 impl<'a> Pass<'a> {
@@ -594,6 +777,8 @@ impl<'a> Pass<'a> {
             rounding,
             pad: Vec::new(),
             rev: Vec::new(),
+            budget: None,
+            used: 0,
         }
     }
 
@@ -701,7 +886,22 @@ impl<'a> Pass<'a> {
 
     /// The finish distribution of every slot, and the start distributions of
     /// the slots flagged in `keep_start`.
-    fn forward(&mut self, keep_start: &[bool]) -> (Vec<Dist>, Vec<Option<Dist>>) {
+    /// Counts a kept distribution against the budget (twice its cells, for
+    /// the transient buffers of the next operations).
+    fn keep(&mut self, d: &Dist, done: usize) -> Result<(), GridError> {
+        self.used += 16 * d.cdf.len() as u64 + BYTES_PER_SLOT as u64;
+        match self.budget {
+            Some(budget) if self.used > budget => Err(GridError::Exceeded {
+                step: self.h,
+                budget,
+                done,
+                slots: self.plan.len(),
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    fn forward(&mut self, keep_start: &[bool]) -> Result<FinishesAndStarts, GridError> {
         let plan = self.plan;
         let n = plan.len();
         let mut finish: Vec<Dist> = Vec::with_capacity(n);
@@ -727,12 +927,14 @@ impl<'a> Pass<'a> {
             };
             let k = self.kernel(s);
             let f = self.convolve(&start, &k);
+            self.keep(&f, s)?;
             if keep_start[s] {
+                self.keep(&start, s)?;
                 starts[s] = Some(start);
             }
             finish.push(f);
         }
-        (finish, starts)
+        Ok((finish, starts))
     }
 
     /// The makespan: the max of the sinks' finishes.
@@ -752,6 +954,9 @@ impl<'a> Pass<'a> {
         self.max_of(&refs)
     }
 }
+
+/// Every slot's finish distribution, and the kept starts.
+type FinishesAndStarts = (Vec<Dist>, Vec<Option<Dist>>);
 
 /// Slots that open a relative deadline.
 fn from_slots(plan: &Plan) -> Vec<bool> {
@@ -777,10 +982,25 @@ fn from_slots(plan: &Plan) -> Vec<bool> {
 /// matters), an optimistic one otherwise. `p_all_met` is not known under the
 /// approximation and is `None`.
 pub fn estimate_quadrature(problem: &Problem, plan: &Plan, config: &GridConfig) -> Estimate {
-    let h = grid_step(plan, config);
+    let unlimited = GridConfig {
+        memory_budget: None,
+        ..*config
+    };
+    try_estimate_quadrature(problem, plan, &unlimited).expect("without a budget the grid runs")
+}
+
+/// [`estimate_quadrature`] within the configuration's memory budget: the step
+/// of [`budgeted_step`], and a refusal if the grid outgrows the budget anyway.
+pub fn try_estimate_quadrature(
+    problem: &Problem,
+    plan: &Plan,
+    config: &GridConfig,
+) -> Result<Estimate, GridError> {
+    let h = budgeted_step(plan, config)?;
     let mut pass = Pass::new(plan, h, Rounding::Nearest);
+    pass.budget = config.memory_budget;
     let keep = from_slots(plan);
-    let (finish, starts) = pass.forward(&keep);
+    let (finish, starts) = pass.forward(&keep)?;
     let makespan = pass.makespan(&finish);
     let (mean, sd) = makespan.moments(h);
     let p_miss = plan
@@ -806,14 +1026,14 @@ pub fn estimate_quadrature(problem: &Problem, plan: &Plan, config: &GridConfig) 
             p.clamp(0.0, 1.0)
         })
         .collect();
-    Estimate::from_quantiles(
+    Ok(Estimate::from_quantiles(
         mean,
         sd,
         problem.risk(),
         |p| makespan.interpolated_quantile(p, h),
         p_miss,
         None,
-    )
+    ))
 }
 
 /// For each slot, the input that the expected-duration pass takes as its start
@@ -846,7 +1066,12 @@ fn mean_path_inputs(plan: &Plan) -> Vec<Option<(usize, f64)>> {
 
 /// Lower bounds of the starts of the flagged slots: the rounded-down
 /// distribution of the sum along the expected-duration path into each.
-fn lower_starts(plan: &Plan, h: f64, wanted: &[bool]) -> Vec<Option<Dist>> {
+fn lower_starts(
+    plan: &Plan,
+    h: f64,
+    wanted: &[bool],
+    budget: Option<u64>,
+) -> Result<Vec<Option<Dist>>, GridError> {
     let n = plan.len();
     let chosen = mean_path_inputs(plan);
     // Every slot on a wanted path needs its finish.
@@ -859,6 +1084,7 @@ fn lower_starts(plan: &Plan, h: f64, wanted: &[bool]) -> Vec<Option<Dist>> {
         }
     }
     let mut pass = Pass::new(plan, h, Rounding::Down);
+    pass.budget = budget;
     let mut finish: Vec<Option<Dist>> = vec![None; n];
     let mut starts: Vec<Option<Dist>> = vec![None; n];
     for s in 0..n {
@@ -876,13 +1102,15 @@ fn lower_starts(plan: &Plan, h: f64, wanted: &[bool]) -> Vec<Option<Dist>> {
         };
         if needed[s] {
             let k = pass.kernel(s);
-            finish[s] = Some(pass.convolve(&start, &k));
+            let f = pass.convolve(&start, &k);
+            pass.keep(&f, s)?;
+            finish[s] = Some(f);
         }
         if wanted[s] {
             starts[s] = Some(start);
         }
     }
-    starts
+    Ok(starts)
 }
 
 /// `min over s of P(finish(to) > s + within) + P(start(from) < s)`, on the
@@ -910,13 +1138,30 @@ fn relative_bound(to: &Dist, low: &Dist, within: f64, h: f64) -> f64 {
 /// is an upper bound of the makespan's mean (up to the mass left out); its sd
 /// is a summary, not a bound.
 pub fn estimate_grid_bound(problem: &Problem, plan: &Plan, config: &GridConfig) -> Estimate {
-    let h = grid_step(plan, config);
+    let unlimited = GridConfig {
+        memory_budget: None,
+        ..*config
+    };
+    try_estimate_grid_bound(problem, plan, &unlimited).expect("without a budget the grid runs")
+}
+
+/// [`estimate_grid_bound`] within the configuration's memory budget (see
+/// [`try_estimate_quadrature`]).
+pub fn try_estimate_grid_bound(
+    problem: &Problem,
+    plan: &Plan,
+    config: &GridConfig,
+) -> Result<Estimate, GridError> {
+    let h = budgeted_step(plan, config)?;
     let mut pass = Pass::new(plan, h, Rounding::Up);
+    pass.budget = config.memory_budget;
     let none = vec![false; plan.len()];
-    let (finish, _) = pass.forward(&none);
+    let (finish, _) = pass.forward(&none)?;
     let makespan = pass.makespan(&finish);
     let (mean, sd) = makespan.moments(h);
-    let low = lower_starts(plan, h, &from_slots(plan));
+    // The lower paths get what the forward pass left of the budget.
+    let rest = config.memory_budget.map(|b| b.saturating_sub(pass.used));
+    let low = lower_starts(plan, h, &from_slots(plan), rest)?;
     let p_miss: Vec<f64> = plan
         .deadlines()
         .iter()
@@ -936,14 +1181,14 @@ pub fn estimate_grid_bound(problem: &Problem, plan: &Plan, config: &GridConfig) 
         })
         .collect();
     let p_all_met = (1.0 - p_miss.iter().sum::<f64>()).max(0.0);
-    Estimate::from_quantiles(
+    Ok(Estimate::from_quantiles(
         mean,
         sd,
         problem.risk(),
         |p| makespan.upper_quantile(p, h),
         p_miss,
         Some(p_all_met),
-    )
+    ))
 }
 
 #[cfg(test)]
