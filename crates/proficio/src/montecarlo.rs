@@ -13,6 +13,8 @@
 //! such a miss probability is replaced by its one-sided upper confidence limit
 //! at [`UPPER_LIMIT_CONFIDENCE`] ([`crate::stats::binomial_upper_limit`]), never
 //! by 0, and `p_all_met` by the matching lower limit. [`Resolution`] lists them.
+//! A plan without a random duration has one outcome, sampled exactly: none of
+//! this applies to it.
 //!
 //! **Cost.** Time `O(samples x (jobs + precedences + deadlines))`; memory one
 //! makespan per sample (8 bytes) plus two arrays of the plan's length per
@@ -172,11 +174,15 @@ pub fn estimate_montecarlo(problem: &Problem, plan: &Plan, config: MonteCarlo) -
     };
     makespans.sort_unstable_by(f64::total_cmp);
     let samples = config.samples as u64;
+    // Without a random duration every sample is the same exact outcome, and
+    // nothing is beyond the samples' resolution.
+    let random = (0..plan.len()).any(|s| plan.sds()[s] > 0.0 && plan.mins()[s] < plan.maxs()[s]);
+    let resolve = |above_or_seen: Option<String>| above_or_seen.filter(|_| random);
     let mut notes = Vec::new();
     let level = 1.0 - problem.risk();
     let mut makespan = MakespanSummary::new(mean, variance.sqrt(), f64::NAN);
     makespan.mean_se = Some((variance / n).sqrt());
-    match unresolved_quantile(samples, level) {
+    match resolve(unresolved_quantile(samples, level)) {
         None => {
             makespan.quantile = empirical_quantile(&makespans, level);
             makespan.quantile_se = Some(quantile_standard_error(&makespans, level, 0.01));
@@ -190,7 +196,7 @@ pub fn estimate_montecarlo(problem: &Problem, plan: &Plan, config: MonteCarlo) -
         .iter()
         .map(|&p| QuantilePoint {
             p,
-            makespan: match unresolved_quantile(samples, p) {
+            makespan: match resolve(unresolved_quantile(samples, p)) {
                 None => empirical_quantile(&makespans, p),
                 Some(_) => f64::NAN,
             },
@@ -201,7 +207,7 @@ pub fn estimate_montecarlo(problem: &Problem, plan: &Plan, config: MonteCarlo) -
         .iter()
         .enumerate()
         .map(|(d, &m)| {
-            if m >= RESOLUTION_SAMPLES {
+            if m >= RESOLUTION_SAMPLES || !random {
                 return m as f64 / n;
             }
             let limit = binomial_upper_limit(m, samples, UPPER_LIMIT_CONFIDENCE);
@@ -214,7 +220,7 @@ pub fn estimate_montecarlo(problem: &Problem, plan: &Plan, config: MonteCarlo) -
             limit
         })
         .collect();
-    let p_all_met = if any_missed >= RESOLUTION_SAMPLES || misses.is_empty() {
+    let p_all_met = if any_missed >= RESOLUTION_SAMPLES || misses.is_empty() || !random {
         1.0 - any_missed as f64 / n
     } else {
         1.0 - binomial_upper_limit(any_missed, samples, UPPER_LIMIT_CONFIDENCE)
