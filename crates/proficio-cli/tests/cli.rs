@@ -1364,3 +1364,181 @@ fn experiment_bound_writes_a_report() {
     // A header and one row per problem and method.
     assert_eq!(csv.lines().count(), 1 + 2 * 2 * 6);
 }
+
+// ---------------------------------------------------------------- evaluate at the edges
+
+/// The LEGO cell with its risk replaced, written into `dir`.
+fn lego_at_risk(dir: &TempDir, risk: f64) -> PathBuf {
+    let text = lego_with(|problem| problem["risk"] = json!(risk));
+    write(dir, &format!("lego-{risk}.json"), &text)
+}
+
+/// `proficio evaluate` of the LEGO cell's schedule at `risk`, with more arguments.
+fn evaluate_at(dir: &TempDir, risk: f64, args: &[&str]) -> Output {
+    let path = lego_at_risk(dir, risk);
+    let mut all = vec!["evaluate", path.to_str().unwrap(), LEGO_SCHEDULE_PATH];
+    all.extend_from_slice(args);
+    run_in(dir.path(), &all)
+}
+
+/// [`evaluate_at`] that must succeed, parsed.
+fn evaluated_at(dir: &TempDir, risk: f64, args: &[&str]) -> Value {
+    let output = evaluate_at(dir, risk, args);
+    assert_status(&output, 0);
+    parse_json(&output)
+}
+
+/// The first report: `bound`'s `makespan.mean` was its dominating
+/// Gaussian's mean (452 at risk 0.05, 470 at 1e-12, against a mean of 447.65).
+/// Now it is an upper bound of the makespan's mean, the same at every risk,
+/// and the Gaussian is `dominating_gaussian`.
+#[test]
+fn bound_reports_a_bound_of_the_makespan_mean_at_every_risk() {
+    let dir = TempDir::new().unwrap();
+    let mc = evaluated_at(
+        &dir,
+        0.05,
+        &["--method", "montecarlo", "--samples", "200000"],
+    );
+    let (mc_mean, se) = (
+        number(&mc, "/makespan/mean"),
+        number(&mc, "/makespan/mean_se"),
+    );
+    let mut means = Vec::new();
+    let mut gaussian_means = Vec::new();
+    for risk in [0.05, 1e-3, 1e-6, 1e-12] {
+        let bound = evaluated_at(&dir, risk, &[]);
+        let mean = number(&bound, "/makespan/mean");
+        assert!(
+            mean >= mc_mean - 3.0 * se && mean <= mc_mean * 1.01,
+            "risk {risk}: bound {mean} against Monte Carlo {mc_mean} (se {se})"
+        );
+        means.push(mean);
+        gaussian_means.push(number(&bound, "/dominating_gaussian/mean"));
+    }
+    assert!(means.windows(2).all(|w| w[0] == w[1]), "{means:?}");
+    assert!(
+        gaussian_means.windows(2).all(|w| w[0] < w[1]),
+        "the dominating Gaussian widens as the risk falls: {gaussian_means:?}"
+    );
+}
+
+/// The second report: at risk 1e-12 a million samples gave the largest
+/// sample as the "quantile". It is `null` now, with the reason in the JSON and
+/// on stderr, and the deadline never missed gets its upper confidence limit.
+#[test]
+fn montecarlo_beyond_its_resolution_says_so() {
+    let dir = TempDir::new().unwrap();
+    let output = evaluate_at(
+        &dir,
+        1e-12,
+        &["--method", "montecarlo", "--samples", "20000"],
+    );
+    assert_status(&output, 0);
+    let value = parse_json(&output);
+    assert!(value["makespan"]["quantile"].is_null(), "{value:#}");
+    let reason = value["makespan"]["quantile_reason"]
+        .as_str()
+        .unwrap_or_else(|| panic!("a reason: {value:#}"));
+    assert!(reason.contains("samples above it"), "{reason}");
+    assert!(stderr(&output).contains(reason), "{}", describe(&output));
+    let p_miss = number(&value, "/deadlines/0/p_miss");
+    assert!(p_miss > 0.0, "{value:#}");
+    assert_eq!(value["resolution"]["confidence"], json!(0.95), "{value:#}");
+    assert_eq!(
+        value["resolution"]["p_miss_upper_limits"],
+        json!([0]),
+        "{value:#}"
+    );
+}
+
+/// A chain of `jobs` jobs alternating between a person and a robot, written
+/// into `dir` as `chain.json` and `chain.schedule.json`.
+fn long_chain(dir: &TempDir, jobs: usize) -> (PathBuf, PathBuf) {
+    let task = |j: usize| {
+        if j.is_multiple_of(2) {
+            "assemble"
+        } else {
+            "fetch"
+        }
+    };
+    let problem = json!({
+        "version": 1,
+        "agents": [{"id": "ann", "kind": "human"}, {"id": "bot", "kind": "robot"}],
+        "skills": [
+            {"agent": "ann", "task": "assemble", "c": 25, "k": 10, "beta": 0.01, "sd": 4},
+            {"agent": "bot", "task": "fetch", "c": 12, "k": 0, "beta": 0, "sd": 1}
+        ],
+        "jobs": (0..jobs).map(|j| json!({"id": format!("j{j}"), "task": task(j)})).collect::<Vec<_>>(),
+        "precedence": (1..jobs)
+            .map(|j| json!({"before": format!("j{}", j - 1), "after": format!("j{j}")}))
+            .collect::<Vec<_>>(),
+    });
+    let on = |parity: usize| {
+        (0..jobs)
+            .filter(|j| j % 2 == parity)
+            .map(|j| format!("j{j}"))
+            .collect::<Vec<_>>()
+    };
+    let schedule = json!({"version": 1, "agents": {"ann": on(0), "bot": on(1)}});
+    (
+        write(dir, "chain.json", &problem.to_string()),
+        write(dir, "chain.schedule.json", &schedule.to_string()),
+    )
+}
+
+/// The third report: the grid methods aborted (signal 6, no message)
+/// when a long chain's grid reached 6 GB. Now each fits its memory budget or
+/// refuses with what it would need and what to use instead, exit status 2.
+#[test]
+fn grid_methods_on_a_long_chain_fit_their_budget_or_refuse_clearly() {
+    let dir = TempDir::new().unwrap();
+    let on_chain = |jobs: usize, method: &str, budget: &str| {
+        let (problem, schedule) = long_chain(&dir, jobs);
+        let (problem, schedule) = (problem.to_str().unwrap(), schedule.to_str().unwrap());
+        let args = [
+            "evaluate",
+            problem,
+            schedule,
+            "--method",
+            method,
+            "--memory-budget",
+            budget,
+        ];
+        run_in(dir.path(), &args)
+    };
+    for method in ["quadrature", "grid-bound"] {
+        let output = on_chain(3000, method, "16M");
+        assert_status(&output, 2);
+        let message = stderr(&output);
+        for fragment in [
+            method,
+            "memory budget of 16.0 MiB",
+            "would need about",
+            "--method bound",
+        ] {
+            assert!(
+                message.contains(fragment),
+                "{fragment}: {}",
+                describe(&output)
+            );
+        }
+        // A shorter chain fits a modest budget, coarsening the step if it must.
+        let output = on_chain(300, method, "64M");
+        assert_status(&output, 0);
+        assert!(number(&parse_json(&output), "/makespan/quantile") > 0.0);
+    }
+    let (problem, schedule) = long_chain(&dir, 300);
+    let (problem, schedule) = (problem.to_str().unwrap(), schedule.to_str().unwrap());
+    // A budget that is not a size is a usage error.
+    let output = run_in(
+        dir.path(),
+        &["evaluate", problem, schedule, "--memory-budget", "lots"],
+    );
+    assert_status(&output, 2);
+    assert!(
+        stderr(&output).contains("--memory-budget"),
+        "{}",
+        describe(&output)
+    );
+}
