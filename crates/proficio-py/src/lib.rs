@@ -46,6 +46,9 @@ create_exception!(
      command line's: it names the file (when there is one), the place and the problem."
 );
 
+/// The command line's default `--memory-budget` of the grid methods: 2 GiB.
+const DEFAULT_MEMORY_BUDGET: u64 = 2 << 30;
+
 /// The bundled LEGO cell of the paper's study (`examples/lego-cell.json`).
 const LEGO_CELL: &str = include_str!("../../../examples/lego-cell.json");
 
@@ -350,7 +353,7 @@ fn check_samples(samples: usize) -> PyResult<()> {
 /// Evaluates `schedule` on `problem` as `proficio evaluate` does and returns its
 /// evaluation (FORMAT.md "Evaluation") as a dict.
 #[pyfunction]
-#[pyo3(signature = (problem, schedule, method = "bound", risk_allocation = "uniform", samples = montecarlo::DEFAULT_SAMPLES, seed = 0, grid_step = None))]
+#[pyo3(signature = (problem, schedule, method = "bound", risk_allocation = "uniform", samples = montecarlo::DEFAULT_SAMPLES, seed = 0, grid_step = None, memory_budget = DEFAULT_MEMORY_BUDGET))]
 fn evaluate(
     py: Python<'_>,
     problem: &Problem,
@@ -360,6 +363,7 @@ fn evaluate(
     samples: usize,
     seed: u64,
     grid_step: Option<f64>,
+    memory_budget: u64,
 ) -> PyResult<Py<PyAny>> {
     check_samples(samples)?;
     if let Some(step) = grid_step
@@ -380,12 +384,14 @@ fn evaluate(
             montecarlo: MonteCarlo { samples, seed },
             grid: proficio::evaluators::grid::GridConfig {
                 step: grid_step,
+                memory_budget: Some(memory_budget),
                 ..Default::default()
             },
             ..EvaluateOptions::default()
         };
-        evaluation::evaluate(lib, &plan, method, &options)
+        evaluation::try_evaluate(lib, &plan, method, &options)
     });
+    let evaluation = evaluation.map_err(|refusal| input_error(refusal.to_string()))?;
     to_python(py, &evaluation)
 }
 

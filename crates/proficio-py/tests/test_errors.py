@@ -129,3 +129,30 @@ def test_a_session_refuses_times_of_another_round_and_stays_as_it_was():
     assert session.to_json() == before
     session.record(1, times)
     assert session.round == 2
+
+
+def test_a_grid_beyond_its_memory_budget_is_refused_with_the_cli_message(cli, tmp_path):
+    n = 3000
+    problem = {
+        "version": 1,
+        "agents": [{"id": "ann", "kind": "human"}],
+        "skills": [{"agent": "ann", "task": "t", "c": 30, "k": 10, "beta": 0.3, "sd": 2}],
+        "jobs": [{"id": f"j{i}", "task": "t"} for i in range(n)],
+        "precedence": [{"before": f"j{i}", "after": f"j{i + 1}"} for i in range(n - 1)],
+    }
+    schedule = {"version": 1, "agents": {"ann": [f"j{i}" for i in range(n)]}}
+    (tmp_path / "p.json").write_text(json.dumps(problem))
+    (tmp_path / "s.json").write_text(json.dumps(schedule))
+    expected = cli_error(
+        cli, "evaluate", tmp_path / "p.json", tmp_path / "s.json", "--method", "quadrature",
+        "--memory-budget", "16M",
+    )
+    with pytest.raises(proficio.InputError) as raised:
+        proficio.evaluate(
+            proficio.Problem.from_json(json.dumps(problem)),
+            proficio.Schedule.from_json(json.dumps(schedule)),
+            method="quadrature",
+            memory_budget=16 << 20,
+        )
+    assert str(raised.value) == expected
+    assert "16" in expected

@@ -109,6 +109,7 @@ def evaluate(
     samples: int = 100000,
     seed: int = 0,
     grid_step: Optional[float] = None,
+    memory_budget: int = 2**31,
 ) -> dict[str, Any]: ...
 def montecarlo_makespans(
     problem: Problem, schedule: Schedule, samples: int = 100000, seed: int = 0
