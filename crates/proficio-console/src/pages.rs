@@ -38,6 +38,41 @@ pub fn routes() -> Router<AppState> {
         .route("/sessions/{id}/survey", post(summary::survey_form_post))
 }
 
+/// The colour of a label on a bar of `colour` (`#rrggbb`): black on light
+/// bars, white on dark ones, by the WCAG relative luminance (white text on
+/// the palette's yellow is unreadable).
+pub fn label_ink(colour: &str) -> &'static str {
+    let channel = |i: usize| {
+        let c =
+            f64::from(u8::from_str_radix(colour.get(i..i + 2).unwrap_or("00"), 16).unwrap_or(0))
+                / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let luminance = 0.2126 * channel(1) + 0.7152 * channel(3) + 0.0722 * channel(5);
+    // White's contrast is 1.05 / (L + 0.05). White is kept wherever it
+    // reaches 3:1, WCAG's minimum for large text and graphics, because on
+    // mid-tone bars it reads better than black at equal contrast.
+    if 1.05 / (luminance + 0.05) >= 3.0 {
+        "#fff"
+    } else {
+        "#000"
+    }
+}
+
+/// A field's message without the library's place: beside the field the
+/// place is the field itself, and `observations[6].duration` means nothing
+/// to an operator.
+fn field_message(message: &str) -> &str {
+    match message.split_once(": ") {
+        Some((place, rest)) if place.starts_with("observations[") => rest,
+        _ => message,
+    }
+}
+
 /// Escapes text for HTML content and quoted attribute values.
 pub fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
@@ -57,7 +92,7 @@ pub fn escape(text: &str) -> String {
 const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:1.5rem;max-width:70rem}\
 table{border-collapse:collapse}td,th{padding:.3rem .6rem;border-bottom:1px solid #ccc;text-align:left}\
 label{display:block;margin:.5rem 0}input,select,button{font-size:1.1rem;padding:.3rem}\
-.error{color:#b00020;margin-left:.5rem}.announcement{font-size:1.3rem;font-style:italic}\
+.error{color:#b00020;margin-left:.5rem}.times label{white-space:nowrap}.announcement{font-size:1.3rem;font-style:italic}\
 svg{max-width:100%;height:auto}";
 
 fn page(title: &str, body: &str) -> String {
@@ -319,12 +354,13 @@ pub fn gantt_svg(session: &Session) -> String {
             let (s, f) = (timing.start[j.index()], timing.finish[j.index()]);
             let job = problem.job(j);
             let colour = palette[job.task.index() % palette.len()];
+            let ink = label_ink(colour);
             let w = (x(f) - x(s)).max(1.0);
             let name = escape(&job.name);
             // A label that does not fit its bar is left to the bar's tooltip.
             let label = if w >= 6.5 * job.name.chars().count() as f64 + 6.0 {
                 format!(
-                    "<text x=\"{:.1}\" y=\"{:.1}\" fill=\"#fff\" font-size=\"11\">{name}</text>",
+                    "<text x=\"{:.1}\" y=\"{:.1}\" fill=\"{ink}\" font-size=\"11\">{name}</text>",
                     x(s) + 3.0,
                     y + lane / 2.0 + 4.0
                 )
@@ -398,9 +434,27 @@ fn session_html(
                 open.expected.makespan,
                 gantt_svg(session)
             );
+            let bad: Vec<usize> = (0..field_errors.len())
+                .filter(|&i| field_errors[i].is_some())
+                .collect();
+            if let Some(&first) = bad.first() {
+                // The page comes back at its top; say so there, with a link
+                // to the first field to fix.
+                let _ = write!(
+                    body,
+                    "<p class=\"error\" role=\"alert\">Nothing was recorded: {} {} fixing. \
+                     <a href=\"#t{first}\">Go to the first</a>.</p>",
+                    bad.len(),
+                    if bad.len() == 1 {
+                        "time needs"
+                    } else {
+                        "times need"
+                    }
+                );
+            }
             let _ = write!(
                 body,
-                "<h3>Times (seconds)</h3><form method=\"post\" action=\"/sessions/{}/rounds/{}\"><table>\
+                "<h3>Times (seconds)</h3><form method=\"post\" action=\"/sessions/{}/rounds/{}\"><table class=\"times\">\
                  <tr><th>agent</th><th>job</th><th>seconds</th></tr>",
                 stored.id, open.round
             );
@@ -409,7 +463,7 @@ fn session_html(
                 let error = field_errors
                     .get(i)
                     .and_then(Option::as_deref)
-                    .map(|e| format!("<span class=\"error\">{}</span>", escape(e)))
+                    .map(|e| format!("<span class=\"error\">{}</span>", escape(field_message(e))))
                     .unwrap_or_default();
                 let _ = write!(
                     body,
@@ -600,5 +654,29 @@ async fn record_form(
         )
             .into_response(),
         Err(e) => error_page(e),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_contrast_with_their_bars() {
+        assert_eq!(label_ink("#edc948"), "#000");
+        assert_eq!(label_ink("#f28e2b"), "#000");
+        assert_eq!(label_ink("#4e79a7"), "#fff");
+        assert_eq!(label_ink("#ffffff"), "#000");
+        assert_eq!(label_ink("#000000"), "#fff");
+    }
+
+    #[test]
+    fn a_fields_message_loses_only_the_librarys_place() {
+        assert_eq!(
+            field_message("observations[6].duration: -5 is out of range: a duration must be > 0"),
+            "-5 is out of range: a duration must be > 0"
+        );
+        assert_eq!(field_message("a time is needed"), "a time is needed");
+        assert_eq!(field_message("round: not open"), "round: not open");
     }
 }

@@ -651,6 +651,7 @@ async fn pages_escape_a_hostile_name_and_record_a_round_from_the_form(db: Db) {
     assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
     let html = response.text().await.unwrap();
     assert!(html.contains("id=\"t3\" name=\"t3\" inputmode=\"decimal\" required value=\"soon\"><span class=\"error\">`soon` is not a number of seconds</span>"), "{html}");
+    assert!(html.contains("1 time needs fixing"), "{html}");
     fields[3].1 = "-2".into();
     let response = no_redirect
         .post(server.url(&form))
@@ -660,8 +661,14 @@ async fn pages_escape_a_hostile_name_and_record_a_round_from_the_form(db: Db) {
         .unwrap();
     assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
     let html = response.text().await.unwrap();
+    // The library's message, without its place (the field is the place),
+    // and a line at the top that points at the field.
     assert!(
-        html.contains("value=\"-2\"><span class=\"error\">observations[3].duration"),
+        html.contains("value=\"-2\"><span class=\"error\">-2 is out of range: "),
+        "{html}"
+    );
+    assert!(
+        html.contains("Nothing was recorded: 1 time needs fixing. <a href=\"#t3\">"),
         "{html}"
     );
     let (_, still) = server.get(&format!("/api/sessions/{id}")).await;
