@@ -90,12 +90,44 @@ fn clock_seed() -> u64 {
         .map_or(0, |d| d.as_nanos() as u64)
 }
 
+/// The JSON path of the first string (or key) in `value` holding U+0000.
+fn nul_place(value: &serde_json::Value, place: &str) -> Option<String> {
+    match value {
+        serde_json::Value::String(text) => text.contains('\0').then(|| place.to_string()),
+        serde_json::Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .find_map(|(i, item)| nul_place(item, &format!("{place}[{i}]"))),
+        serde_json::Value::Object(map) => map.iter().find_map(|(key, item)| {
+            if key.contains('\0') {
+                Some(place.to_string())
+            } else {
+                nul_place(item, &format!("{place}.{key}"))
+            }
+        }),
+        _ => None,
+    }
+}
+
 /// Checks a create request, starts the session (the library plans round 1)
 /// and stores it. Blocking: call it through [`blocking`].
 pub fn create(state: &AppState, request: CreateRequest) -> Result<StoredSession, ApiError> {
     if request.name.chars().count() > MAX_NAME {
         return Err(unprocessable(format!(
             "name: at most {MAX_NAME} characters"
+        )));
+    }
+    if request.name.chars().any(char::is_control) {
+        return Err(unprocessable(
+            "name: control characters (tabs, line breaks, NUL, ...) are not allowed",
+        ));
+    }
+    // PostgreSQL's text cannot hold U+0000, so a problem that carries one
+    // would be a server error on one store and not on the other; refuse it
+    // on both, with its place.
+    if let Some(place) = nul_place(&request.problem, "problem") {
+        return Err(unprocessable(format!(
+            "{place}: a NUL character (U+0000) is not allowed"
         )));
     }
     if !(1..=MAX_ROUNDS).contains(&request.rounds) {

@@ -487,6 +487,34 @@ async fn bad_bodies_are_clear_errors_and_store_nothing(db: Db) {
         )
         .await;
     expect(s, &b, StatusCode::UNPROCESSABLE_ENTITY, "colour");
+    // A NUL character (which PostgreSQL's text cannot hold) is refused on
+    // every store with its place, and so is any control character in a name.
+    let mut with_nul = lego();
+    with_nul["jobs"][2]["id"] = json!("build\u{0}car#9");
+    let (s, b) = server
+        .post(
+            "/api/sessions",
+            &json!({"problem": with_nul, "strategy": "exploit"}),
+        )
+        .await;
+    expect(
+        s,
+        &b,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "problem.jobs[2].id: a NUL",
+    );
+    let (s, b) = server
+        .post(
+            "/api/sessions",
+            &json!({"problem": lego(), "strategy": "exploit", "name": "a\u{0}b"}),
+        )
+        .await;
+    expect(
+        s,
+        &b,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "name: control characters",
+    );
     let (_, list) = server.get("/api/sessions").await;
     assert_eq!(list.as_array().unwrap().len(), 1);
     server.stop().await;
