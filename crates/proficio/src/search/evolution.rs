@@ -30,6 +30,7 @@
 //! Jobs that are pinned keep their agent and their place at the head of its
 //! list: mutations neither move them nor put a job before them.
 
+use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 use rand::{RngExt, SeedableRng};
@@ -119,6 +120,10 @@ pub trait SearchMethod {
     fn init(&mut self, problem: &SearchProblem<'_>, start: Schedule, seed: u64) -> State;
     /// One generation.
     fn next_generation(&mut self, problem: &SearchProblem<'_>, state: &mut State, seed: u64);
+    /// The moment past which no more schedules should be scored ([`run`]
+    /// sets it from the time limit); a method that ignores it overshoots the
+    /// limit by up to a generation.
+    fn set_deadline(&mut self, _deadline: Option<Instant>) {}
 }
 
 /// The evolutionary method's parameters.
@@ -130,6 +135,12 @@ pub struct Evolution {
     pub offspring: usize,
     /// Candidates compared per tournament.
     pub tournament: usize,
+    /// No schedule but the start is scored past this moment: on large
+    /// problems one generation's scores take longer than a short time limit
+    /// (a bound pass on 200,000 jobs takes about 0.4 s), so the limit is
+    /// checked before each score, not only between generations. Set by
+    /// [`run`]; without a time limit it is `None` and nothing is skipped.
+    pub deadline: Option<Instant>,
 }
 
 impl Default for Evolution {
@@ -138,6 +149,7 @@ impl Default for Evolution {
             population: 24,
             offspring: 48,
             tournament: 3,
+            deadline: None,
         }
     }
 }
@@ -206,6 +218,7 @@ pub fn run(
         (None, None) => Some(100),
         (g, _) => g,
     };
+    method.set_deadline(limits.time.map(|t| clock + t));
     let mut state = method.init(problem, start, seed);
     let mut history = vec![(clock.elapsed(), state.best().score)];
     let stop = loop {
@@ -338,6 +351,32 @@ impl<'a> Moves<'a> {
             for (i, &other) in list.iter().enumerate().rev() {
                 if self.is_ancestor(job, other) && i >= lo {
                     hi = hi.min(i);
+                }
+            }
+        }
+        if hi < lo {
+            hi = lo;
+        }
+        (lo, hi)
+    }
+
+    /// [`Moves::window`] of `job` in `list` with the entry at `at` (`job`
+    /// itself) taken out, without building that list.
+    fn window_without(&self, list: &[JobId], at: usize, job: JobId) -> (usize, usize) {
+        // Pinned jobs form each list's head and `job` is not pinned, so taking
+        // it out leaves the pinned prefix as it is.
+        let mut lo = self.pinned_prefix(list);
+        let mut hi = list.len() - 1;
+        if self.ancestors.is_some() {
+            let shifted = |i: usize| if i > at { i - 1 } else { i };
+            for (i, &other) in list.iter().enumerate() {
+                if i != at && self.is_ancestor(other, job) {
+                    lo = lo.max(shifted(i) + 1);
+                }
+            }
+            for (i, &other) in list.iter().enumerate().rev() {
+                if i != at && self.is_ancestor(job, other) && shifted(i) >= lo {
+                    hi = hi.min(shifted(i));
                 }
             }
         }
@@ -502,7 +541,24 @@ fn critical_neighbours(
     rng: &mut ChaCha8Rng,
 ) -> Vec<Vec<Vec<JobId>>> {
     let lists = best.schedule.lists();
-    let mut all = Vec::new();
+    // The neighbourhood (every critical job to every place it may go) is kept
+    // as runs of positions, one per job and agent, and only the `cap` moves
+    // drawn are built as schedules. Built whole, a copy of every list per
+    // move, it took gigabytes at 2,000 jobs, and a chain of 200,000 jobs has
+    // about 10^10 moves: memory stays linear in the problem.
+    struct Run {
+        job: JobId,
+        from: usize,
+        at: usize,
+        to: usize,
+        lo: usize,
+        /// Positions in the run, `at` left out when moving within one list.
+        len: usize,
+        /// Whether `at` falls in the run and is left out.
+        skips: bool,
+    }
+    let mut runs: Vec<Run> = Vec::new();
+    let mut total = 0usize;
     for &job in &best.critical {
         if moves.pinned[job.index()] {
             continue;
@@ -511,29 +567,65 @@ fn critical_neighbours(
         let at = best.schedule.position_of(job);
         let task = moves.problem.job(job).task;
         for &agent in moves.problem.skilled_agents(task) {
-            let b = agent.index();
-            let mut base = lists.to_vec();
-            base[from].remove(at);
-            let (lo, hi) = moves.window(&base[b], job);
-            for position in lo..=hi {
-                if b == from && position == at {
-                    continue;
-                }
-                let mut next = base.clone();
-                next[b].insert(position, job);
-                all.push(next);
+            let to = agent.index();
+            let (lo, hi) = if to == from {
+                moves.window_without(&lists[from], at, job)
+            } else {
+                moves.window(&lists[to], job)
+            };
+            let skips = to == from && (lo..=hi).contains(&at);
+            let len = hi - lo + 1 - usize::from(skips);
+            if len > 0 {
+                total += len;
+                runs.push(Run {
+                    job,
+                    from,
+                    at,
+                    to,
+                    lo,
+                    len,
+                    skips,
+                });
             }
         }
     }
-    if all.len() > cap {
-        // A partial Fisher-Yates shuffle picks `cap` of them.
+    // The moves drawn, as indices into the neighbourhood in the order above:
+    // all of them when they are few, else a partial Fisher-Yates shuffle of
+    // the indices, kept sparse (only the entries it swapped are stored).
+    let picked: Vec<usize> = if total <= cap {
+        (0..total).collect()
+    } else {
+        let mut swapped: HashMap<usize, usize> = HashMap::new();
         for i in 0..cap {
-            let j = rng.random_range(i..all.len());
-            all.swap(i, j);
+            let j = rng.random_range(i..total);
+            let at_i = *swapped.get(&i).unwrap_or(&i);
+            let at_j = *swapped.get(&j).unwrap_or(&j);
+            swapped.insert(i, at_j);
+            swapped.insert(j, at_i);
         }
-        all.truncate(cap);
+        (0..cap).map(|i| *swapped.get(&i).unwrap_or(&i)).collect()
+    };
+    let mut starts = Vec::with_capacity(runs.len());
+    let mut sum = 0usize;
+    for run in &runs {
+        starts.push(sum);
+        sum += run.len;
     }
-    all
+    picked
+        .into_iter()
+        .map(|index| {
+            let r = starts.partition_point(|&s| s <= index) - 1;
+            let run = &runs[r];
+            let mut position = run.lo + (index - starts[r]);
+            if run.skips && position >= run.at {
+                position += 1;
+            }
+            let mut next = lists.to_vec();
+            next[run.from].remove(run.at);
+            next[run.to].insert(position, run.job);
+            next
+        })
+        .collect()
 }
 
 fn tournament(population: &[Candidate], size: usize, rng: &mut ChaCha8Rng) -> usize {
@@ -561,31 +653,44 @@ fn score_lists(
     problem: &SearchProblem<'_>,
     children: Vec<Vec<Vec<JobId>>>,
     threshold: f64,
-) -> (Vec<Candidate>, u64) {
+    deadline: Option<Instant>,
+) -> (Vec<Candidate>, u64, u64) {
     let objective = &problem.objective;
-    let outcomes: Vec<Result<Option<Candidate>, ()>> = children
+    // `None`: not scored, the time being up; `Some(Err)`: not a valid schedule.
+    let outcomes: Vec<Option<Result<Option<Candidate>, ()>>> = children
         .into_par_iter()
         .map_init(Scorer::default, |scorer, lists| {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                return None;
+            }
             let Ok(schedule) = Schedule::new(problem.problem, lists) else {
-                return Err(());
+                return Some(Err(()));
             };
             let plan = crate::timing::Plan::new(problem.problem, &schedule);
             let Some(score) =
                 scorer.score_below(problem.problem, &schedule, &plan, objective, threshold)
             else {
-                return Ok(None);
+                return Some(Ok(None));
             };
             let (start, finish) = scorer.nominal_times();
             let critical = critical_chain(&plan, start, finish);
-            Ok(Some(Candidate {
+            Some(Ok(Some(Candidate {
                 schedule,
                 score,
                 critical,
-            }))
+            })))
         })
         .collect();
-    let rejected = outcomes.iter().filter(|o| o.is_err()).count() as u64;
-    (outcomes.into_iter().flatten().flatten().collect(), rejected)
+    let skipped = outcomes.iter().filter(|o| o.is_none()).count() as u64;
+    let rejected = outcomes
+        .iter()
+        .filter(|o| matches!(o, Some(Err(()))))
+        .count() as u64;
+    (
+        outcomes.into_iter().flatten().flatten().flatten().collect(),
+        rejected,
+        skipped,
+    )
 }
 
 /// Keeps the first `cap` distinct schedules of a sorted population: copies
@@ -611,6 +716,10 @@ fn sort_population(population: &mut [Candidate]) {
 }
 
 impl SearchMethod for Evolution {
+    fn set_deadline(&mut self, deadline: Option<Instant>) {
+        self.deadline = deadline;
+    }
+
     fn init(&mut self, problem: &SearchProblem<'_>, start: Schedule, seed: u64) -> State {
         let moves = Moves::new(problem.problem, &problem.pinned);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -627,9 +736,16 @@ impl SearchMethod for Evolution {
                 lists.push(c);
             }
         }
-        let offered = lists.len() as u64;
-        let (mut population, rejected) = score_lists(problem, lists, f64::INFINITY);
-        let evaluations = offered - rejected;
+        // The start is always scored, whatever the time: a search returns at
+        // least the schedule it was given.
+        let others = lists.split_off(1);
+        let offered = 1 + others.len() as u64;
+        let (mut population, rejected_start, _) = score_lists(problem, lists, f64::INFINITY, None);
+        let (mut rest, rejected, skipped) =
+            score_lists(problem, others, f64::INFINITY, self.deadline);
+        population.append(&mut rest);
+        let rejected = rejected + rejected_start;
+        let evaluations = offered - rejected - skipped;
         sort_population(&mut population);
         State {
             population,
@@ -690,9 +806,10 @@ impl SearchMethod for Evolution {
             };
         let before = state.best().score;
         let offered = children.len() as u64;
-        let (mut scored, rejected) = score_lists(problem, children, threshold);
+        let (mut scored, rejected, skipped) =
+            score_lists(problem, children, threshold, self.deadline);
         state.rejected += rejected;
-        state.evaluations += offered - rejected;
+        state.evaluations += offered - rejected - skipped;
         state.population.append(&mut scored);
         sort_population(&mut state.population);
         keep_distinct(&mut state.population, self.population.max(1));
@@ -749,6 +866,108 @@ mod tests {
         for pair in result.history.windows(2) {
             assert!(pair[1].1.rank(&pair[0].1).is_le());
         }
+    }
+
+    /// The neighbourhood built whole, as it once was: the reference that the
+    /// streamed [`critical_neighbours`] must draw exactly like.
+    fn critical_neighbours_built_whole(
+        moves: &Moves<'_>,
+        best: &Candidate,
+        cap: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Vec<Vec<JobId>>> {
+        let lists = best.schedule.lists();
+        let mut all = Vec::new();
+        for &job in &best.critical {
+            if moves.pinned[job.index()] {
+                continue;
+            }
+            let from = best.schedule.agent_of(job).index();
+            let at = best.schedule.position_of(job);
+            for &agent in moves.problem.skilled_agents(moves.problem.job(job).task) {
+                let b = agent.index();
+                let mut base = lists.to_vec();
+                base[from].remove(at);
+                let (lo, hi) = moves.window(&base[b], job);
+                for position in lo..=hi {
+                    if b == from && position == at {
+                        continue;
+                    }
+                    let mut next = base.clone();
+                    next[b].insert(position, job);
+                    all.push(next);
+                }
+            }
+        }
+        if all.len() > cap {
+            for i in 0..cap {
+                let j = rng.random_range(i..all.len());
+                all.swap(i, j);
+            }
+            all.truncate(cap);
+        }
+        all
+    }
+
+    #[test]
+    fn the_streamed_neighbourhood_draws_as_the_whole_one_would() {
+        for (jobs, agents, seed, pin) in [(30, 3, 1, 0), (60, 4, 2, 3), (12, 2, 3, 1)] {
+            let problem = generated(jobs, agents, seed);
+            let start = earliest_deadline_first(&problem);
+            let pinned: Vec<JobId> = start
+                .lists()
+                .iter()
+                .flat_map(|l| l.iter().take(pin).copied())
+                .collect();
+            let moves = Moves::new(&problem, &pinned);
+            let sp = SearchProblem {
+                problem: &problem,
+                objective: Objective::default(),
+                pinned: pinned.clone(),
+            };
+            let (population, _, _) =
+                score_lists(&sp, vec![start.lists().to_vec()], f64::INFINITY, None);
+            let best = &population[0];
+            assert!(!best.critical.is_empty());
+            for cap in [1, 5, 48, 100_000] {
+                let mut a = ChaCha8Rng::seed_from_u64(cap as u64);
+                let mut b = a.clone();
+                let streamed = critical_neighbours(&moves, best, cap, &mut a);
+                let whole = critical_neighbours_built_whole(&moves, best, cap, &mut b);
+                assert_eq!(streamed, whole, "{jobs} jobs, cap {cap}");
+                assert!(!streamed.is_empty());
+                // Both consumed the generator alike.
+                assert_eq!(a.random::<u64>(), b.random::<u64>());
+            }
+        }
+    }
+
+    #[test]
+    fn a_time_limit_shorter_than_one_score_still_returns_the_start() {
+        let problem = generated(40, 3, 6);
+        let start = earliest_deadline_first(&problem);
+        let sp = SearchProblem {
+            problem: &problem,
+            objective: Objective::default(),
+            pinned: Vec::new(),
+        };
+        let limits = Limits {
+            generations: None,
+            time: Some(Duration::ZERO),
+        };
+        let result = run(
+            &mut Evolution::default(),
+            &sp,
+            start.clone(),
+            1,
+            limits,
+            &mut |_| {},
+        );
+        assert_eq!(result.stop, Stop::Time);
+        assert_eq!(result.generations, 0);
+        // Nothing but the start was scored: the deadline had passed.
+        assert_eq!(result.evaluations, 1);
+        assert_eq!(result.best.schedule, start);
     }
 
     #[test]
