@@ -462,6 +462,13 @@ pub struct BoundWorkspace {
     /// Each deadline's miss probability in the modified system, after
     /// [`BoundWorkspace::run`]; the true one is at most this plus the charge.
     pub p_miss: Vec<f64>,
+    /// Each deadline's margin in standard deviations of the modified system:
+    /// `(by - mean) / sd` of the job's finish for an absolute deadline, and of
+    /// the gap between the two jobs against `within` for a relative one. It
+    /// keeps telling how far a deadline is missed where its miss probability
+    /// has rounded to 1, which the search needs to find its way to a
+    /// schedule that meets it ([`crate::search::objective::shortfall`]).
+    pub margin: Vec<f64>,
 }
 
 /// The result of one pass of the bound.
@@ -679,14 +686,26 @@ impl BoundWorkspace {
         // Each deadline's miss probability in the modified system; the charge is
         // common to all of them (one union of trigger events) and is added once.
         self.p_miss.clear();
+        self.margin.clear();
         for deadline in plan.deadlines() {
-            let p = match *deadline {
-                SlotDeadline::Absolute { slot, by } => self.finish[slot as usize].survival(by),
+            let (p, margin) = match *deadline {
+                SlotDeadline::Absolute { slot, by } => {
+                    let finish = self.finish[slot as usize];
+                    (
+                        finish.survival(by),
+                        standardised(by - finish.mean, finish.var),
+                    )
+                }
                 SlotDeadline::Relative { from, to, within } => {
-                    self.relative_miss(from as usize, to as usize, within)
+                    let (finish, start) = (self.finish[to as usize], self.start_low[from as usize]);
+                    (
+                        self.relative_miss(from as usize, to as usize, within),
+                        standardised(within - (finish.mean - start.mean), finish.var + start.var),
+                    )
                 }
             };
             self.p_miss.push(p.min(1.0));
+            self.margin.push(margin);
         }
         BoundSummary {
             makespan,
@@ -755,6 +774,12 @@ impl BoundWorkspace {
         }
         fc.min(fd).min(total(start.mean))
     }
+}
+
+/// `slack / sqrt(var)`; a sure slack (no variance) counts a second as a
+/// standard deviation of one millisecond, so that it still orders schedules.
+fn standardised(slack: f64, var: f64) -> f64 {
+    slack / var.sqrt().max(1e-3)
 }
 
 /// The overall risks of the passes that bound the makespan's moments (see

@@ -66,6 +66,9 @@ pub struct Score {
     pub robust: bool,
     /// Total miss probability beyond the shares (0 when robust).
     pub excess: f64,
+    /// How far the deadlines are missed, in standard deviations beyond what
+    /// their shares allow ([`shortfall`]; 0 when robust).
+    pub shortfall: f64,
     /// Mean of the jobs' nominal finish times: breaks ties between schedules
     /// of equal `z`, so that the search moves along the plateaus of a makespan
     /// towards schedules that free the agents earlier.
@@ -73,11 +76,15 @@ pub struct Score {
 }
 
 impl Score {
-    /// The search's order: robust before not, then less excess, then smaller `z`.
+    /// The search's order: robust before not, then (feasibility first) the
+    /// smaller shortfall and the less excess, then smaller `z`. The shortfall
+    /// comes before the excess because it keeps its gradient where deadlines
+    /// are missed so far that their miss probabilities are all 1.
     pub fn rank(&self, other: &Score) -> Ordering {
         other
             .robust
             .cmp(&self.robust)
+            .then(self.shortfall.total_cmp(&other.shortfall))
             .then(self.excess.total_cmp(&other.excess))
             .then(self.z.total_cmp(&other.z))
             .then(self.tiebreak.total_cmp(&other.tiebreak))
@@ -152,6 +159,33 @@ pub fn robustness(
     (excess == 0.0, excess)
 }
 
+/// How far a schedule misses its deadlines, for the search's feasibility
+/// first: the sum over deadlines of `max(0, z_share - margin)`, where
+/// `margin` is the deadline's margin in standard deviations
+/// ([`BoundWorkspace::margin`]) and `z_share` the margin its share of the risk
+/// needs (`Phi^-1(1 - share)`, the shares split as [`robustness`] splits
+/// them). 0 for a robust schedule. Unlike the miss probabilities it does not
+/// saturate: a deadline missed by an hour counts more than one missed by a
+/// minute.
+pub fn shortfall(
+    allocation: RiskAllocation,
+    risk: f64,
+    charge: f64,
+    p_own: &[f64],
+    margin: &[f64],
+) -> f64 {
+    if p_own.is_empty() {
+        return 0.0;
+    }
+    let left = (risk - charge).max(f64::MIN_POSITIVE);
+    let shares = shares(allocation, left, p_own);
+    shares
+        .iter()
+        .zip(margin)
+        .map(|(&share, &m)| (crate::normal::inverse_sf(share.max(1e-300)) - m).max(0.0))
+        .sum()
+}
+
 /// Scores schedules, keeping buffers between calls.
 #[derive(Clone, Debug, Default)]
 pub struct Scorer {
@@ -209,7 +243,7 @@ impl Scorer {
         }
         let needs_bound =
             objective.makespan == MakespanMode::Bound || !problem.deadlines().is_empty();
-        let (z1, robust, excess) = if needs_bound {
+        let (z1, robust, excess, shortfall) = if needs_bound {
             let summary = self.workspace.run(plan, problem.risk(), &objective.bound);
             let (robust, excess) = robustness(
                 objective.allocation,
@@ -217,15 +251,30 @@ impl Scorer {
                 summary.charge,
                 &self.workspace.p_miss,
             );
+            // Only non-robust schedules are ranked by it: among robust ones
+            // the objective alone decides, as before.
+            let shortfall = if robust {
+                0.0
+            } else {
+                shortfall(
+                    objective.allocation,
+                    problem.risk(),
+                    summary.charge,
+                    &self.workspace.p_miss,
+                    &self.workspace.margin,
+                )
+            };
             (
                 makespan_term(objective.makespan, plan, &summary),
                 robust,
                 excess,
+                shortfall,
             )
         } else {
             (
                 makespan_term(MakespanMode::Mean, plan, &BoundSummary::default()),
                 true,
+                0.0,
                 0.0,
             )
         };
@@ -235,6 +284,7 @@ impl Scorer {
             z2,
             robust,
             excess,
+            shortfall,
             tiebreak,
         })
     }
@@ -348,6 +398,7 @@ mod tests {
             z2: 0.0,
             robust,
             excess,
+            shortfall: excess,
             tiebreak: 0.0,
         };
         assert_eq!(
@@ -359,5 +410,58 @@ mod tests {
             Ordering::Greater
         );
         assert_eq!(s(10.0, true, 0.0).rank(&s(20.0, true, 0.0)), Ordering::Less);
+        // Among schedules that miss, the smaller shortfall wins even where
+        // both miss with probability 1.
+        let far = Score {
+            shortfall: 9.0,
+            ..s(10.0, false, 0.95)
+        };
+        let near = Score {
+            shortfall: 2.0,
+            ..s(50.0, false, 0.95)
+        };
+        assert_eq!(near.rank(&far), Ordering::Less);
+    }
+
+    #[test]
+    fn the_shortfall_counts_standard_deviations_beyond_the_share_and_does_not_saturate() {
+        // One deadline, the whole risk 0.05 its share: z_share = 1.645.
+        let z = crate::normal::inverse_sf(0.05);
+        let met = shortfall(RiskAllocation::Uniform, 0.05, 0.0, &[0.01], &[3.0]);
+        assert_eq!(met, 0.0);
+        let near = shortfall(RiskAllocation::Uniform, 0.05, 0.0, &[0.5], &[0.0]);
+        assert!((near - z).abs() < 1e-12, "{near}");
+        // Missed by 20 and by 40 sd: both miss with probability 1, and the
+        // shortfall still tells them apart.
+        let far = shortfall(RiskAllocation::Uniform, 0.05, 0.0, &[1.0], &[-20.0]);
+        let farther = shortfall(RiskAllocation::Uniform, 0.05, 0.0, &[1.0], &[-40.0]);
+        assert!((far - (z + 20.0)).abs() < 1e-9);
+        assert!(farther > far);
+        assert_eq!(shortfall(RiskAllocation::Uniform, 0.05, 0.0, &[], &[]), 0.0);
+    }
+
+    #[test]
+    fn a_workspace_margin_is_the_deadlines_slack_in_standard_deviations() {
+        let problem = crate::model::Problem::from_json(
+            r#"{"version": 1, "risk": 0.05,
+                "agents": [{"id": "a", "kind": "human"}],
+                "skills": [{"agent": "a", "task": "t", "c": 100, "k": 0, "beta": 0, "sd": 10}],
+                "jobs": [{"id": "j", "task": "t"}],
+                "deadlines": [{"job": "j", "by": 80}]}"#,
+        )
+        .unwrap();
+        let schedule = crate::search::greedy::earliest_deadline_first(&problem);
+        let mut scorer = Scorer::default();
+        let score = scorer.score(&problem, &schedule, &Objective::default());
+        assert!(!score.robust);
+        // The finish is N(100, 10^2): a margin of -2 sd against 80 s.
+        let margin = scorer.workspace().margin[0];
+        assert!((margin + 2.0).abs() < 1e-9, "{margin}");
+        let z = crate::normal::inverse_sf(0.05);
+        assert!(
+            (score.shortfall - (z + 2.0)).abs() < 1e-6,
+            "{}",
+            score.shortfall
+        );
     }
 }

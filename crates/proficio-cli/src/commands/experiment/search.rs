@@ -134,6 +134,10 @@ struct PaddedRun {
     search_all_met: f64,
     padded_q: Option<f64>,
     padded_all_met: Option<f64>,
+    /// Whether the bound certifies the search's schedule robust.
+    search_robust: bool,
+    /// Whether the bound certifies the padded schedule robust.
+    padded_robust: Option<bool>,
 }
 
 /// A benchmark-shaped problem made noisy (sd 15% of each duration, durations
@@ -192,17 +196,24 @@ fn padded_one(args: &SearchExperimentArgs, tasks: usize, index: usize) -> Padded
     );
     let (search_q, search_all_met) = judge(&found.best.schedule);
     let exact = milp(&padded, Duration::from_secs_f64(10.0 * args.time_limit)).ok();
-    let padded_result = exact
+    let padded_schedule = exact
         .as_ref()
         .and_then(|o| o.solution())
-        .and_then(|s| proficio::Schedule::new(&noisy, s.schedule.lists().to_vec()).ok())
-        .map(|s| judge(&s));
+        .and_then(|s| proficio::Schedule::new(&noisy, s.schedule.lists().to_vec()).ok());
+    let padded_result = padded_schedule.as_ref().map(judge);
+    let padded_robust = padded_schedule.as_ref().map(|s| {
+        proficio::search::objective::Scorer::default()
+            .score(&noisy, s, &Objective::default())
+            .robust
+    });
     PaddedRun {
         tasks,
         search_q,
         search_all_met,
         padded_q: padded_result.map(|r| r.0),
         padded_all_met: padded_result.map(|r| r.1),
+        search_robust: found.best.score.robust,
+        padded_robust,
     }
 }
 
@@ -450,13 +461,18 @@ pub fn run(args: &SearchExperimentArgs) -> Result<(), Failure> {
          with noise (sd 15% of each duration). The practitioner's schedule is the exact optimum \
          with every duration padded to `mean + z sd` (`z` at 1 - risk); the search minimises the \
          bound's 95% quantile with lambda = 0. Both are judged by Monte Carlo (20,000 samples): \
-         the 95% makespan quantile and the probability that every deadline is met.\n"
+         the 95% makespan quantile and the probability that every deadline is met. Where the exact \
+         solver finds no padded schedule in its time (the padded problem may have none), only the \
+         search's side is there; the columns say which problems are compared.\n"
     );
     let _ = writeln!(
         report,
-        "| tasks | problems | search q95 no worse | search q95 / padded q95 (median) | P(all met) search (min) | P(all met) padded (min) |"
+        "| tasks | problems | padded found | search q95 no worse | search q95 / padded q95 (median) | P(all met) search (min, all) | P(all met) search (min, where padded found) | P(all met) padded (min) | robust by the bound: search | padded | search where padded is |"
     );
-    let _ = writeln!(report, "| ---: | ---: | ---: | ---: | ---: | ---: |");
+    let _ = writeln!(
+        report,
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+    );
     for &tasks in &PADDED_TASKS {
         let of: Vec<&PaddedRun> = padded_runs.iter().filter(|r| r.tasks == tasks).collect();
         let compared: Vec<&&PaddedRun> = of.iter().filter(|r| r.padded_q.is_some()).collect();
@@ -473,12 +489,24 @@ pub fn run(args: &SearchExperimentArgs) -> Result<(), Failure> {
             .iter()
             .filter_map(|r| r.padded_all_met)
             .fold(1.0, f64::min);
+        let min_search_compared = compared
+            .iter()
+            .map(|r| r.search_all_met)
+            .fold(1.0, f64::min);
+        let search_robust = of.iter().filter(|r| r.search_robust).count();
+        let padded_robust: Vec<&&PaddedRun> = of
+            .iter()
+            .filter(|r| r.padded_robust == Some(true))
+            .collect();
+        let both = padded_robust.iter().filter(|r| r.search_robust).count();
         let _ = writeln!(
             report,
-            "| {tasks} | {} | {no_worse}/{} | {:.4} | {min_search:.4} | {min_padded:.4} |",
-            of.len(),
-            compared.len(),
-            percentile(&ratios, 0.5)
+            "| {tasks} | {n} | {c} | {no_worse}/{c} | {:.4} | {min_search:.4} | {min_search_compared:.4} | {min_padded:.4} | {search_robust}/{n} | {}/{c} | {both}/{} |",
+            percentile(&ratios, 0.5),
+            padded_robust.len(),
+            padded_robust.len(),
+            n = of.len(),
+            c = compared.len(),
         );
     }
     write_file(&args.out, "report.md", &report)?;
