@@ -426,9 +426,17 @@ fn clark_keeps_only_the_live_frontier() {
         names.join(",")
     );
     let (_, plan) = compile(&problem, &schedule);
-    let summary = clark::run(&plan);
+    let summary = clark::run_truncated(&plan, usize::MAX);
     assert_eq!(summary.peak_live_forms, 1);
     assert_eq!(summary.sources, 300);
+    assert_eq!(summary.longest_form, 300);
+    // Truncated, no form outgrows the limit, and on a chain (sums only, no
+    // max to see correlations) the makespan's moments are unchanged.
+    let truncated = clark::run_truncated(&plan, 16);
+    assert!(truncated.longest_form <= 16, "{}", truncated.longest_form);
+    assert_eq!(truncated.makespan.mean, summary.makespan.mean);
+    let (a, b) = (truncated.makespan.sd(), summary.makespan.sd());
+    assert!((a - b).abs() < 1e-9 * b, "{a} vs {b}");
     // A generated plan: the frontier stays below the plan.
     let (_, plan) = generated(60, 7);
     let summary = clark::run(&plan);
@@ -560,4 +568,21 @@ fn the_paper_bound_is_above_monte_carlos_095_quantile_on_small_dags() {
         below.is_empty(),
         "the paper bound is below the truth: {below:?}"
     );
+}
+
+#[test]
+fn truncated_sensitivities_barely_move_the_quantile() {
+    // The default limit against no limit on generated plans; measured
+    // differences are below 2e-5 of the quantile at this size (BENCHMARKS.md),
+    // so 1e-3 fails only if truncation loses variance or correlation wholesale.
+    for seed in 0..5 {
+        let (problem, plan) = generated(100, seed);
+        let exact = clark::run_truncated(&plan, usize::MAX);
+        let truncated = clark::run(&plan);
+        assert!(truncated.longest_form <= clark::DEFAULT_SENSITIVITIES);
+        let z = proficio::normal::inverse_cdf(1.0 - problem.risk());
+        let q0 = exact.makespan.mean + z * exact.makespan.sd();
+        let q = truncated.makespan.mean + z * truncated.makespan.sd();
+        assert!((q - q0).abs() < 1e-3 * q0, "seed {seed}: {q} vs {q0}");
+    }
 }

@@ -39,12 +39,21 @@
 //! inputs are folded pairwise in a fixed order: the agent's previous finish,
 //! then the precedences in the problem's order.
 //!
-//! **Memory.** Coefficient vectors are dense over the sources that existed
-//! when they were made. A finish is freed as soon as its last successor (the
-//! agent's next job and every precedence successor) has read it, so memory
-//! follows the live frontier of the pass, not the whole plan. Sinks are folded
-//! into the makespan as soon as they are computed, in slot order, which is the
-//! order of [`Plan::sinks`]: the same fold as keeping them to the end.
+//! **Truncation.** A form keeps at most `K` sensitivities
+//! ([`DEFAULT_SENSITIVITIES`], or the limit given to [`run_truncated`]): when a
+//! sum or a max makes more, the `K - 1` largest by absolute value stay and the
+//! others are lumped into one new source with their summed variance. The
+//! form's variance is kept; what is lost is the correlation that the small
+//! sensitivities carried to other forms, which then counts as independence.
+//! On generated problems of up to 400 jobs the `1 - risk` quantile moves by
+//! less than 0.1% at `K = 64` (BENCHMARKS.md, "Clark's truncated sensitivities").
+//!
+//! **Memory.** Sensitivities are stored sparsely, by source. A finish is freed
+//! as soon as its last successor (the agent's next job and every precedence
+//! successor) has read it, so memory follows the live frontier of the pass,
+//! not the whole plan. Sinks are folded into the makespan as soon as they are
+//! computed, in slot order, which is the order of [`Plan::sinks`]: the same
+//! fold as keeping them to the end.
 //!
 //! **Outputs.** The makespan is the Clark max over the sinks; its `1 - risk`
 //! quantile is `mean + sd * Phi^-1(1 - risk)`. An absolute deadline is missed
@@ -65,10 +74,11 @@
 //! (their right skew is lost). Use `bound` for a guarantee and `montecarlo`
 //! for the truth.
 //!
-//! **Cost.** A canonical form is dense over the sources that existed when it
-//! was made, so a slot costs `O(sources so far)` time and each live form that
-//! much memory: `O(jobs^2)` time on a long chain (every job adds a source),
-//! and memory `O(live frontier x jobs)` (the frontier is small on a chain).
+//! **Cost.** Every sum and max touches the sensitivities of its inputs, at
+//! most `K` each, so the pass takes `O((jobs + precedences) K log K)` time
+//! (the `log K` only when a form is truncated) and `O(live frontier x K)`
+//! memory (the frontier is small on a chain). Untruncated, a long chain costs
+//! `O(jobs^2)` time, as every job adds a source that every later form keeps.
 //!
 //! References: C. E. Clark (1961), "The greatest of a finite set of random
 //! variables", Operations Research 9(2), 145-162; C. Visweswariah, K. Ravindran,
@@ -89,16 +99,23 @@ const THETA_EPS: f64 = 1e-12;
 /// and gets no source.
 const RESIDUAL_EPS: f64 = 1e-14;
 
-/// A time in canonical first-order form: `mean + sum_k coeffs[k] * e_k`.
+/// How many sensitivities a canonical form keeps by default (see
+/// [`run_truncated`]): on generated problems of 25 to 400 jobs the quantiles
+/// move by well under 0.1% against keeping them all (BENCHMARKS.md), while a
+/// chain of `n` jobs costs `O(n K)` instead of `O(n^2)`.
+pub const DEFAULT_SENSITIVITIES: usize = 64;
+
+/// A time in canonical first-order form: `mean + sum_k a_k e_k`, with the
+/// nonzero sensitivities `(k, a_k)` stored sparsely in increasing `k`.
 ///
-/// Missing trailing coefficients are zero, so forms made before a source
+/// Sources not listed have coefficient zero, so forms made before a source
 /// existed need no padding.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Canonical {
     /// The mean.
     pub mean: f64,
-    /// Sensitivity to each independent standard normal source.
-    pub coeffs: Vec<f64>,
+    /// The sensitivities `(source, coefficient)`, sources increasing.
+    pub coeffs: Vec<(usize, f64)>,
 }
 
 impl Canonical {
@@ -112,7 +129,7 @@ impl Canonical {
 
     /// `|a|^2`.
     pub fn variance(&self) -> f64 {
-        self.coeffs.iter().map(|a| a * a).sum()
+        self.coeffs.iter().map(|(_, a)| a * a).sum()
     }
 
     /// Standard deviation.
@@ -122,35 +139,43 @@ impl Canonical {
 
     /// `a . b`: the covariance of two times.
     pub fn covariance(&self, other: &Canonical) -> f64 {
-        self.coeffs
-            .iter()
-            .zip(&other.coeffs)
-            .map(|(a, b)| a * b)
-            .sum()
+        let mut sum = 0.0;
+        merge(&self.coeffs, &other.coeffs, |a, b| sum += a * b);
+        sum
     }
 
     /// `|a - b|^2`: the variance of the difference of two times.
     pub fn variance_of_difference(&self, other: &Canonical) -> f64 {
-        let (long, short) = if self.coeffs.len() >= other.coeffs.len() {
-            (&self.coeffs, &other.coeffs)
-        } else {
-            (&other.coeffs, &self.coeffs)
-        };
-        let common: f64 = short
-            .iter()
-            .zip(long.iter())
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum();
-        let rest: f64 = long[short.len()..].iter().map(|a| a * a).sum();
-        common + rest
+        let mut sum = 0.0;
+        merge(&self.coeffs, &other.coeffs, |a, b| sum += (a - b) * (a - b));
+        sum
     }
 
-    /// Adds `coeff * e_k`.
-    fn add_source(&mut self, k: usize, coeff: f64) {
-        if self.coeffs.len() <= k {
-            self.coeffs.resize(k + 1, 0.0);
+    /// Adds `coeff * e_k` for a source `k` newer than every source listed.
+    fn push_source(&mut self, k: usize, coeff: f64) {
+        debug_assert!(self.coeffs.last().is_none_or(|&(last, _)| last < k));
+        self.coeffs.push((k, coeff));
+    }
+}
+
+/// Calls `f(a_k, b_k)` for every source listed in `a` or `b` (zero where one
+/// of them does not list it), in increasing source order.
+fn merge(a: &[(usize, f64)], b: &[(usize, f64)], mut f: impl FnMut(f64, f64)) {
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        let ka = a.get(i).map_or(usize::MAX, |e| e.0);
+        let kb = b.get(j).map_or(usize::MAX, |e| e.0);
+        if ka == kb {
+            f(a[i].1, b[j].1);
+            i += 1;
+            j += 1;
+        } else if ka < kb {
+            f(a[i].1, 0.0);
+            i += 1;
+        } else {
+            f(0.0, b[j].1);
+            j += 1;
         }
-        self.coeffs[k] += coeff;
     }
 }
 
@@ -180,13 +205,43 @@ fn clark_moments(m1: f64, v1: f64, m2: f64, v2: f64, theta: f64) -> (f64, f64, f
 }
 
 /// The pass over the slots: sources issued so far, and the max of two forms.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 struct Pass {
     /// Number of sources issued so far (the next source's index).
     sources: usize,
+    /// The most sensitivities a form keeps (at least 2).
+    limit: usize,
+    /// The most sensitivities any form has held after truncation.
+    longest: usize,
 }
 
 impl Pass {
+    /// Keeps the `limit - 1` largest sensitivities of `form` (by absolute
+    /// value) and lumps the rest into one new source of the same variance.
+    ///
+    /// The form's variance is unchanged; what is lost is the correlation
+    /// that the dropped sources carried to other forms (their share now
+    /// counts as independent, which is why the smallest ones go). The lump
+    /// is a source rather than a private variance so that copies of the form
+    /// (a finish read by several successors) stay correlated through it.
+    fn truncate(&mut self, form: &mut Canonical) {
+        if form.coeffs.len() <= self.limit {
+            self.longest = self.longest.max(form.coeffs.len());
+            return;
+        }
+        let keep = self.limit - 1;
+        form.coeffs
+            .select_nth_unstable_by(keep, |a, b| b.1.abs().total_cmp(&a.1.abs()));
+        let dropped: f64 = form.coeffs[keep..].iter().map(|(_, a)| a * a).sum();
+        form.coeffs.truncate(keep);
+        form.coeffs.sort_unstable_by_key(|&(k, _)| k);
+        if dropped > 0.0 {
+            let k = self.new_source();
+            form.push_source(k, dropped.sqrt());
+        }
+        self.longest = self.longest.max(form.coeffs.len());
+    }
+
     /// A new source, returning its index.
     fn new_source(&mut self) -> usize {
         self.sources += 1;
@@ -208,23 +263,33 @@ impl Pass {
         }
         let (mean, var, t) = clark_moments(m1, v1, m2, v2, theta);
         let t_c = sf((m1 - m2) / theta);
-        let len = x.coeffs.len().max(y.coeffs.len());
-        let at = |v: &Vec<f64>, k: usize| v.get(k).copied().unwrap_or(0.0);
-        let mut coeffs: Vec<f64> = (0..len)
-            .map(|k| t * at(&x.coeffs, k) + t_c * at(&y.coeffs, k))
-            .collect();
-        let explained: f64 = coeffs.iter().map(|a| a * a).sum();
+        let mut coeffs = Vec::with_capacity(x.coeffs.len().max(y.coeffs.len()) + 1);
+        let (mut i, mut j) = (0, 0);
+        while i < x.coeffs.len() || j < y.coeffs.len() {
+            let kx = x.coeffs.get(i).map_or(usize::MAX, |e| e.0);
+            let ky = y.coeffs.get(j).map_or(usize::MAX, |e| e.0);
+            let k = kx.min(ky);
+            let mut a = 0.0;
+            if kx == k {
+                a += t * x.coeffs[i].1;
+                i += 1;
+            }
+            if ky == k {
+                a += t_c * y.coeffs[j].1;
+                j += 1;
+            }
+            if a != 0.0 {
+                coeffs.push((k, a));
+            }
+        }
+        let explained: f64 = coeffs.iter().map(|(_, a)| a * a).sum();
         let residual = var - explained;
-        let mut max = Canonical {
-            mean,
-            coeffs: Vec::new(),
-        };
+        let mut max = Canonical { mean, coeffs };
         if residual > RESIDUAL_EPS * var {
             let k = self.new_source();
-            coeffs.resize(k + 1, 0.0);
-            coeffs[k] = residual.sqrt();
+            max.push_source(k, residual.sqrt());
         }
-        max.coeffs = coeffs;
+        self.truncate(&mut max);
         max
     }
 }
@@ -236,14 +301,25 @@ pub struct ClarkSummary {
     pub makespan: Canonical,
     /// Each deadline's estimated miss probability, in problem order.
     pub p_miss: Vec<f64>,
-    /// Number of independent sources created (durations and max residuals).
+    /// Number of independent sources created (durations, max residuals and
+    /// the lumps of truncated sensitivities).
     pub sources: usize,
+    /// The most sensitivities any canonical form held (at most the limit).
+    pub longest_form: usize,
     /// The most canonical forms held at once (finishes, kept starts, makespan).
     pub peak_live_forms: usize,
 }
 
-/// Runs Clark's pass over `plan`.
+/// Runs Clark's pass over `plan`, each form keeping at most
+/// [`DEFAULT_SENSITIVITIES`] sensitivities.
 pub fn run(plan: &Plan) -> ClarkSummary {
+    run_truncated(plan, DEFAULT_SENSITIVITIES)
+}
+
+/// Runs Clark's pass over `plan`, each canonical form keeping at most
+/// `max_sensitivities` sensitivities (values below 2 mean 2; `usize::MAX`
+/// keeps them all, the untruncated pass).
+pub fn run_truncated(plan: &Plan, max_sensitivities: usize) -> ClarkSummary {
     let n = plan.len();
     let (means, sds, mins, maxs) = (plan.curve_means(), plan.sds(), plan.mins(), plan.maxs());
 
@@ -278,7 +354,11 @@ pub fn run(plan: &Plan) -> ClarkSummary {
     let mut kept_finish: Vec<Option<Canonical>> = vec![None; deadlines.len()];
     let mut p_miss = vec![f64::NAN; deadlines.len()];
 
-    let mut pass = Pass::default();
+    let mut pass = Pass {
+        sources: 0,
+        limit: max_sensitivities.max(2),
+        longest: 0,
+    };
     let mut finish: Vec<Option<Canonical>> = vec![None; n];
     let mut makespan: Option<Canonical> = None;
     let mut live = 0usize;
@@ -317,7 +397,8 @@ pub fn run(plan: &Plan) -> ClarkSummary {
         time.mean += m;
         if var > 0.0 {
             let k = pass.new_source();
-            time.add_source(k, var.sqrt());
+            time.push_source(k, var.sqrt());
+            pass.truncate(&mut time);
         }
         for &d in &to_of[s] {
             if let SlotDeadline::Absolute { by, .. } = deadlines[d] {
@@ -365,6 +446,7 @@ pub fn run(plan: &Plan) -> ClarkSummary {
         makespan: makespan.unwrap_or_else(|| Canonical::constant(0.0)),
         p_miss,
         sources: pass.sources,
+        longest_form: pass.longest,
         peak_live_forms: peak_live,
     }
 }
@@ -388,10 +470,24 @@ pub fn estimate(problem: &Problem, plan: &Plan) -> Estimate {
 mod tests {
     use super::*;
 
+    /// A form from dense coefficients (zeros are not listed).
     fn form(mean: f64, coeffs: &[f64]) -> Canonical {
         Canonical {
             mean,
-            coeffs: coeffs.to_vec(),
+            coeffs: coeffs
+                .iter()
+                .enumerate()
+                .filter(|&(_, &a)| a != 0.0)
+                .map(|(k, &a)| (k, a))
+                .collect(),
+        }
+    }
+
+    fn untruncated(sources: usize) -> Pass {
+        Pass {
+            sources,
+            limit: usize::MAX,
+            longest: 0,
         }
     }
 
@@ -410,7 +506,7 @@ mod tests {
     fn the_max_of_two_correlated_forms_has_clarks_moments() {
         // X1 = 10 + 3 e0 + 4 e1, X2 = 11 + 3 e0 + 1 e2: cov 9.
         let (x, y) = (form(10.0, &[3.0, 4.0]), form(11.0, &[3.0, 0.0, 1.0]));
-        let mut pass = Pass { sources: 3 };
+        let mut pass = untruncated(3);
         let max = pass.max2(&x, 0.0, &y, 0.0);
         let (s1, s2) = (5.0, 10f64.sqrt());
         let (e, v) = textbook(10.0, s1, 11.0, s2, 9.0 / (s1 * s2));
@@ -428,7 +524,7 @@ mod tests {
     #[test]
     fn a_shift_moves_the_max_like_the_mean() {
         let (x, y) = (form(10.0, &[2.0]), form(0.0, &[0.0, 3.0]));
-        let mut pass = Pass { sources: 2 };
+        let mut pass = untruncated(2);
         let shifted = pass.max2(&x, 0.0, &y, 10.5);
         let direct = pass.max2(&x, 0.0, &form(10.5, &[0.0, 3.0]), 0.0);
         assert!((shifted.mean - direct.mean).abs() < 1e-12);
@@ -438,7 +534,7 @@ mod tests {
     #[test]
     fn perfectly_correlated_equal_spreads_give_the_later_input() {
         let (x, y) = (form(10.0, &[2.0, 1.0]), form(12.0, &[2.0, 1.0]));
-        let mut pass = Pass { sources: 2 };
+        let mut pass = untruncated(2);
         let max = pass.max2(&x, 0.0, &y, 0.0);
         assert_eq!(max, y);
         assert_eq!(pass.sources, 2);
@@ -455,7 +551,7 @@ mod tests {
     #[test]
     fn a_far_leader_passes_through_without_a_new_source() {
         let (x, y) = (form(1000.0, &[2.0]), form(0.0, &[0.0, 3.0]));
-        let mut pass = Pass { sources: 2 };
+        let mut pass = untruncated(2);
         let max = pass.max2(&x, 0.0, &y, 0.0);
         assert_eq!(max.mean, 1000.0);
         assert_eq!(max.variance(), 4.0);
@@ -468,5 +564,48 @@ mod tests {
         assert_eq!(x.variance_of_difference(&y), 16.0);
         assert_eq!(y.variance_of_difference(&x), 16.0);
         assert_eq!(x.covariance(&y), 9.0);
+    }
+
+    #[test]
+    fn truncation_keeps_the_largest_sensitivities_and_the_variance() {
+        let mut pass = Pass {
+            sources: 6,
+            limit: 3,
+            longest: 0,
+        };
+        let mut x = form(5.0, &[0.5, -4.0, 0.1, 3.0, -0.2, 1.0]);
+        let variance = x.variance();
+        pass.truncate(&mut x);
+        // The two largest by absolute value stay; the rest is one new source.
+        let lump = (0.5f64 * 0.5 + 0.1 * 0.1 + 0.2 * 0.2 + 1.0).sqrt();
+        assert_eq!(x.coeffs, vec![(1, -4.0), (3, 3.0), (6, lump)]);
+        assert!((x.variance() - variance).abs() < 1e-12);
+        assert_eq!(pass.sources, 7);
+        // A form within the limit is left alone.
+        let mut y = form(1.0, &[1.0, 2.0]);
+        pass.truncate(&mut y);
+        assert_eq!(y, form(1.0, &[1.0, 2.0]));
+    }
+
+    #[test]
+    fn the_max_of_truncated_forms_stays_within_the_limit() {
+        let mut pass = Pass {
+            sources: 10,
+            limit: 4,
+            longest: 0,
+        };
+        let x = form(10.0, &[1.0, 1.0, 1.0, 0.0, 0.0, 1.0]);
+        let y = form(10.5, &[0.0, 0.0, 0.0, 2.0, 2.0, 0.0, 1.0]);
+        let max = pass.max2(&x, 0.0, &y, 0.0);
+        assert!(max.coeffs.len() <= 4, "{:?}", max.coeffs);
+        // The variance is Clark's, whatever was lumped.
+        let theta = x.variance_of_difference(&y).sqrt();
+        let (_, var, _) = clark_moments(10.0, x.variance(), 10.5, y.variance(), theta);
+        assert!(
+            (max.variance() - var).abs() < 1e-9,
+            "{} vs {var}",
+            max.variance()
+        );
+        assert!(max.coeffs.windows(2).all(|w| w[0].0 < w[1].0));
     }
 }
