@@ -7,7 +7,8 @@
 //! window of cells `[lo, hi)`; below the window the cdf is a constant `below`
 //! (0 for finish times) and from `hi` on a constant `top` (`1 - top` is an
 //! explicit mass at `+infinity`, used by the bound). Cells where the cdf is
-//! within `1e-16` of `below` or `top` are trimmed after every operation.
+//! within `1e-16` of `below`, or within `3.6e-15` (sixteen rounding units at
+//! 1) of `top`, are trimmed after every operation.
 //!
 //! * **Max.** A start is the max of the agent's previous finish and the
 //!   precedences' releases `finish(before) + wait`. Inputs are treated as
@@ -129,6 +130,16 @@ const KERNEL_SDS: f64 = 9.0;
 
 /// Cells whose cdf is within this of the node's lower or upper constant are trimmed.
 const TRIM: f64 = 1e-16;
+
+/// Cells whose cdf is within this of the node's upper constant are trimmed.
+/// Near 1 the spacing of doubles is `1.1e-16`, and a convolution's cells that
+/// have reached the top carry a rounding error of a few such units, so the
+/// threshold [`TRIM`] alone would keep them: every job would then widen its
+/// window by the kernel's width (at coarse steps, much more than the
+/// prediction of [`predicted_bytes`]). Sixteen units of rounding at 1 are
+/// trimmed instead; under the bound that moves at most `3.6e-15` a job to
+/// `+infinity`, `2e-11` over 5,000 jobs.
+const TRIM_TOP: f64 = 16.0 * f64::EPSILON;
 
 /// The largest shift, in cells, that a wait or a window may apply (`2^52`).
 const MAX_SHIFT: f64 = 4_503_599_627_370_496.0;
@@ -430,10 +441,10 @@ impl Dist {
         }
     }
 
-    /// Drops the cells within [`TRIM`] of `below` at the start and of `top` at
-    /// the end, in the direction that `rounding` allows: a bound moves the
-    /// dropped mass only in its own direction (to `+infinity` for `Up`, to
-    /// `-infinity` for `Down`).
+    /// Drops the cells within [`TRIM`] of `below` at the start and within
+    /// [`TRIM_TOP`] of `top` at the end, in the direction that `rounding`
+    /// allows: a bound moves the dropped mass only in its own direction (to
+    /// `+infinity` for `Up`, to `-infinity` for `Down`).
     fn trim(&mut self, rounding: Rounding) {
         let n = self.cdf.len();
         let a = self
@@ -444,7 +455,7 @@ impl Dist {
         let b = self
             .cdf
             .iter()
-            .rposition(|&c| self.top - c >= TRIM)
+            .rposition(|&c| self.top - c >= TRIM_TOP)
             .map_or(0, |i| i + 1)
             .max(a);
         match rounding {
@@ -871,7 +882,7 @@ impl<'a> Pass<'a> {
         let n_out = n + width - 1;
         let value = |i: usize| k.neg + dot(rev, &pad[i..i + width]);
         let a = first_where(0, n_out, |i| value(i) - below >= TRIM);
-        let b = first_where(a, n_out, |i| top - value(i) < TRIM);
+        let b = first_where(a, n_out, |i| top - value(i) < TRIM_TOP);
         let (from, to) = (a.saturating_sub(1), (b + 1).min(n_out));
         let cdf = correlate(rev, &pad[from..], k.neg, to - from);
         let mut dist = Dist {
@@ -1447,5 +1458,70 @@ mod tests {
         let low = Dist::point(4);
         assert_eq!(relative_bound(&to, &low, 6.0, 1.0), 0.0);
         assert_eq!(relative_bound(&to, &low, 5.0, 1.0), 1.0);
+    }
+
+    /// The chain of the long-chain benchmark (`examples/long_chain.rs`): a
+    /// person (sd 4 s) and a robot (sd 1 s) alternating, each job after the last.
+    fn chain_plan(jobs: usize) -> Plan {
+        let ids: Vec<String> = (0..jobs).map(|j| format!("j{j}")).collect();
+        let job_list: Vec<String> = ids
+            .iter()
+            .enumerate()
+            .map(|(j, id)| {
+                let task = if j % 2 == 0 { "assemble" } else { "fetch" };
+                format!(r#"{{"id": "{id}", "task": "{task}"}}"#)
+            })
+            .collect();
+        let precedence: Vec<String> = (1..jobs)
+            .map(|j| format!(r#"{{"before": "j{}", "after": "j{j}"}}"#, j - 1))
+            .collect();
+        let problem = crate::model::Problem::from_json(&format!(
+            r#"{{"version": 1, "agents": [{{"id": "ann", "kind": "human"}}, {{"id": "bot", "kind": "robot"}}],
+                "skills": [{{"agent": "ann", "task": "assemble", "c": 25, "k": 10, "beta": 0.01, "sd": 4}},
+                           {{"agent": "bot", "task": "fetch", "c": 12, "k": 0, "beta": 0, "sd": 1}}],
+                "jobs": [{}], "precedence": [{}]}}"#,
+            job_list.join(","),
+            precedence.join(",")
+        ))
+        .unwrap();
+        let quoted = |parity: usize| {
+            ids.iter()
+                .enumerate()
+                .filter(|(j, _)| j % 2 == parity)
+                .map(|(_, id)| format!(r#""{id}""#))
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        let schedule = crate::schedule::Schedule::from_json(
+            &problem,
+            &format!(
+                r#"{{"version": 1, "agents": {{"ann": [{}], "bot": [{}]}}}}"#,
+                quoted(0),
+                quoted(1)
+            ),
+        )
+        .unwrap();
+        Plan::new(&problem, &schedule)
+    }
+
+    #[test]
+    fn the_grid_bound_on_a_long_chain_stays_within_its_predicted_memory() {
+        // At a coarse step (close to the smallest sd, as a tight budget
+        // chooses) the rounded-up windows used to grow by a kernel's width
+        // every job: the cells at the top differ from `top` by a rounding
+        // error no smaller than the trimming threshold, so they were never
+        // trimmed, and 20,000 jobs outgrew the budget their prediction fitted.
+        let plan = chain_plan(3000);
+        let h = 0.74;
+        for rounding in [Rounding::Up, Rounding::Nearest] {
+            let mut pass = Pass::new(&plan, h, rounding);
+            pass.forward(&vec![false; plan.len()]).unwrap();
+            let predicted = predicted_bytes(&plan, h);
+            assert!(
+                (pass.used as f64) < predicted,
+                "{rounding:?}: used {} bytes, predicted {predicted}",
+                pass.used
+            );
+        }
     }
 }
