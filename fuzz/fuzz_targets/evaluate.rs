@@ -9,15 +9,7 @@ use libfuzzer_sys::fuzz_target;
 use proficio::evaluation::{EvaluateOptions, try_evaluate};
 use proficio::{Evaluation, Method, MonteCarlo, Plan};
 
-const METHODS: [Method; 7] = [
-    Method::Bound,
-    Method::BoundPaper,
-    Method::GridBound,
-    Method::Clark,
-    Method::Quadrature,
-    Method::Mean,
-    Method::MonteCarlo,
-];
+const METHODS: [Method; 7] = Method::ALL;
 
 /// Monte Carlo samples: enough for a quantile at risk 0.001 to have twenty
 /// samples above it, few enough for thousands of executions a minute.

@@ -303,24 +303,12 @@ impl Observations {
 }
 
 fn method_of(name: &str) -> PyResult<Method> {
-    const METHODS: [Method; 7] = [
-        Method::Bound,
-        Method::BoundPaper,
-        Method::GridBound,
-        Method::Clark,
-        Method::Quadrature,
-        Method::Mean,
-        Method::MonteCarlo,
-    ];
-    METHODS
-        .into_iter()
-        .find(|m| m.as_str() == name)
-        .ok_or_else(|| {
-            input_error(format!(
-                "method: unknown method `{name}` (expected one of {})",
-                METHODS.map(Method::as_str).join(", ")
-            ))
-        })
+    Method::from_name(name).ok_or_else(|| {
+        input_error(format!(
+            "method: unknown method `{name}` (expected one of {})",
+            Method::ALL.map(Method::as_str).join(", ")
+        ))
+    })
 }
 
 fn allocation_of(name: &str) -> PyResult<RiskAllocation> {

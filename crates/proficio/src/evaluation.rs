@@ -42,6 +42,22 @@ pub enum Method {
 }
 
 impl Method {
+    /// Every method, in the order of `--help`.
+    pub const ALL: [Method; 7] = [
+        Method::Bound,
+        Method::BoundPaper,
+        Method::GridBound,
+        Method::Clark,
+        Method::Quadrature,
+        Method::Mean,
+        Method::MonteCarlo,
+    ];
+
+    /// The method of a name (as [`Method::as_str`] writes it), if any.
+    pub fn from_name(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.as_str() == name)
+    }
+
     /// The method's name in files and on the command line.
     pub fn as_str(self) -> &'static str {
         match self {
