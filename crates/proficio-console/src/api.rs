@@ -377,6 +377,12 @@ pub fn session_id(text: &str) -> Result<i64, ApiError> {
     text.parse().map_err(|_| ApiError::no_session(text))
 }
 
+/// The session id of a route's `{id}` (a path that does not parse is 404).
+pub fn path_session_id(path: Result<Path<String>, PathRejection>) -> Result<i64, ApiError> {
+    let Path(id) = path.map_err(|e| ApiError::new(StatusCode::NOT_FOUND, e.body_text()))?;
+    session_id(&id)
+}
+
 async fn create_session(
     State(state): State<AppState>,
     headers: HeaderMap,
@@ -408,8 +414,7 @@ async fn get_session(
     State(state): State<AppState>,
     path: Result<Path<String>, PathRejection>,
 ) -> Result<Response, ApiError> {
-    let Path(id) = path.map_err(|e| ApiError::new(StatusCode::NOT_FOUND, e.body_text()))?;
-    let id = session_id(&id)?;
+    let id = path_session_id(path)?;
     let view = blocking(move || {
         let (stored, session) = fetch(&state, id)?;
         Ok(SessionView::of(&stored, &session))
@@ -468,8 +473,7 @@ async fn export_session(
     State(state): State<AppState>,
     path: Result<Path<String>, PathRejection>,
 ) -> Result<Response, ApiError> {
-    let Path(id) = path.map_err(|e| ApiError::new(StatusCode::NOT_FOUND, e.body_text()))?;
-    let id = session_id(&id)?;
+    let id = path_session_id(path)?;
     let text = blocking(move || {
         let (stored, session) = fetch(&state, id)?;
         let rows = study_rows(&session, &study_label(&stored));
@@ -626,8 +630,7 @@ async fn submit_survey_json(
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
     authorize(&state.config, &headers)?;
-    let Path(id) = path.map_err(|e| ApiError::new(StatusCode::NOT_FOUND, e.body_text()))?;
-    let id = session_id(&id)?;
+    let id = path_session_id(path)?;
     let text = body_text(body)?;
     let value = proficio::parse::parse_value(&text)?;
     let request: SurveyRequest =
@@ -654,8 +657,7 @@ async fn list_surveys(
     State(state): State<AppState>,
     path: Result<Path<String>, PathRejection>,
 ) -> Result<Response, ApiError> {
-    let Path(id) = path.map_err(|e| ApiError::new(StatusCode::NOT_FOUND, e.body_text()))?;
-    let id = session_id(&id)?;
+    let id = path_session_id(path)?;
     let views = blocking(move || session_surveys(&state, id)).await?;
     Ok(axum::Json(views).into_response())
 }
@@ -688,8 +690,7 @@ async fn export_session_surveys(
     State(state): State<AppState>,
     path: Result<Path<String>, PathRejection>,
 ) -> Result<Response, ApiError> {
-    let Path(id) = path.map_err(|e| ApiError::new(StatusCode::NOT_FOUND, e.body_text()))?;
-    let id = session_id(&id)?;
+    let id = path_session_id(path)?;
     let text = blocking(move || {
         let stored = state
             .store

@@ -512,8 +512,7 @@ fn session_html(
 }
 
 fn load_by_path(path: Result<Path<String>, PathRejection>) -> Result<i64, ApiError> {
-    let Path(id) = path.map_err(|e| ApiError::new(StatusCode::NOT_FOUND, e.body_text()))?;
-    session_id(&id)
+    api::path_session_id(path)
 }
 
 async fn session_page(
