@@ -1025,14 +1025,24 @@ fn search_from(
 /// What a schedule is expected to achieve under a problem's estimates.
 fn expected(problem: &Problem, schedule: &Schedule) -> Expected {
     let plan = Plan::new(problem, schedule);
-    let options = EvaluateOptions::default();
-    let evaluation = evaluate(problem, &plan, Method::Bound, &options);
-    let quantile = evaluation.makespan.quantile;
+    // The search's own score gives the quantile and robustness with one pass
+    // of the bound. A whole evaluation would add the bounds of the makespan's
+    // mean and sd (milliseconds of integration), which a round does not
+    // report; it is run only to say which deadlines are at risk.
+    let objective = Objective::default();
+    let score = Scorer::default().score_plan(problem, schedule, &plan, &objective);
+    let at_risk = if score.robust {
+        Vec::new()
+    } else {
+        let options = EvaluateOptions::default();
+        let evaluation = evaluate(problem, &plan, Method::Bound, &options);
+        deadlines_at_risk(problem, &plan, &evaluation, &options.bound)
+    };
     Expected {
         makespan: plan.expected_timing().makespan,
-        quantile: quantile.is_finite().then_some(quantile),
-        robust: evaluation.robust,
-        at_risk: deadlines_at_risk(problem, &plan, &evaluation, &options.bound),
+        quantile: score.z1.is_finite().then_some(score.z1),
+        robust: score.robust,
+        at_risk,
     }
 }
 
