@@ -118,6 +118,11 @@ pub enum Deadline {
     },
 }
 
+/// Repetitions per skill whose expected durations [`Problem`] keeps in a
+/// table: enough for any schedule of a task with up to this many jobs, and
+/// memory at most `8 * limit` bytes per skill on larger problems.
+const REPETITION_TABLE_LIMIT: usize = 1024;
+
 /// A validated problem (see the module documentation for its invariants).
 #[derive(Clone, Debug)]
 pub struct Problem {
@@ -126,6 +131,12 @@ pub struct Problem {
     tasks: Vec<Task>,
     /// Agent-major matrix: `skills[agent * n_tasks + task]`.
     skills: Vec<Option<Skill>>,
+    /// `repetition_means[agent * n_tasks + task][n]`: the skill's
+    /// [`Skill::mean_of_repetition`] of `n`, for `n` below the number of jobs
+    /// of the task (at most [`REPETITION_TABLE_LIMIT`]). Every schedule the
+    /// search builds needs these means, and an `exp` per job and candidate
+    /// was a tenth of its cost; the table holds the same numbers, to the bit.
+    repetition_means: Vec<Box<[f64]>>,
     jobs: Vec<Job>,
     precedences: Vec<Precedence>,
     deadlines: Vec<Deadline>,
@@ -215,11 +226,26 @@ impl Problem {
             .map(|(i, d)| validate_deadline(&format!("deadlines[{i}]"), d, &job_index))
             .collect::<Result<Vec<_>, _>>()?;
 
+        let mut jobs_of_task = vec![0usize; n_tasks];
+        for job in &jobs {
+            jobs_of_task[job.task.index()] += 1;
+        }
+        let repetition_means = skills
+            .iter()
+            .enumerate()
+            .map(|(i, skill)| match skill {
+                Some(skill) => (0..jobs_of_task[i % n_tasks].min(REPETITION_TABLE_LIMIT) as u32)
+                    .map(|n| skill.mean_of_repetition(n))
+                    .collect(),
+                None => Box::default(),
+            })
+            .collect();
         Ok(Problem {
             risk: file.risk,
             agents,
             tasks,
             skills,
+            repetition_means,
             jobs,
             precedences,
             deadlines,
@@ -349,6 +375,20 @@ impl Problem {
     pub fn job(&self, id: JobId) -> &Job {
         &self.jobs[id.index()]
     }
+    /// The expected duration of `agent`'s repetition number `practice + n` of
+    /// `task`, [`Skill::mean_of_repetition`] from a table; `None` without the skill.
+    #[inline]
+    pub fn repetition_mean(&self, agent: AgentId, task: TaskId, n: u32) -> Option<f64> {
+        let i = agent.index() * self.tasks.len() + task.index();
+        let skill = self.skills[i].as_ref()?;
+        Some(
+            self.repetition_means[i]
+                .get(n as usize)
+                .copied()
+                .unwrap_or_else(|| skill.mean_of_repetition(n)),
+        )
+    }
+
     /// The agent's skill at the task, if it has one.
     #[inline]
     pub fn skill(&self, agent: AgentId, task: TaskId) -> Option<&Skill> {

@@ -54,7 +54,7 @@ impl SlotDeadline {
 }
 
 /// A schedule compiled for fast timing: one entry per job, in topological order.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct Plan {
     job_of_slot: Vec<JobId>,
     slot_of_job: Vec<u32>,
@@ -76,100 +76,130 @@ pub struct Plan {
     input_start: Vec<u32>,
     input_slot: Vec<u32>,
     input_wait: Vec<f64>,
+    /// Buffers of [`Plan::rebuild`], kept so that rebuilding allocates nothing.
+    scratch: PlanScratch,
+}
+
+/// Working buffers of [`Plan::rebuild`]; they carry no part of the plan.
+#[derive(Clone, Debug, Default)]
+struct PlanScratch {
+    repetition_in_list: Vec<u32>,
+    agent_previous_of_job: Vec<u32>,
+    done_per_task: Vec<u32>,
+    has_successor: Vec<bool>,
+    agent_of: Vec<u32>,
+    position: Vec<u32>,
+    last: Vec<u32>,
+    candidates: Vec<(u32, f64)>,
 }
 
 impl Plan {
     /// Compiles a schedule of `problem`.
     pub fn new(problem: &Problem, schedule: &Schedule) -> Plan {
+        let mut plan = Plan::default();
+        plan.rebuild(problem, schedule);
+        plan
+    }
+
+    /// Compiles a schedule of `problem` into this plan, reusing its buffers:
+    /// the same plan as [`Plan::new`], without allocating once the buffers
+    /// have grown (a search compiles many schedules of one size).
+    pub fn rebuild(&mut self, problem: &Problem, schedule: &Schedule) {
         let order = schedule.topological_order();
         let n = order.len();
-        let mut slot_of_job = vec![0u32; n];
+        let scratch = &mut self.scratch;
+        self.slot_of_job.clear();
+        self.slot_of_job.resize(n, 0);
         for (slot, &job) in order.iter().enumerate() {
-            slot_of_job[job.index()] = slot as u32;
+            self.slot_of_job[job.index()] = slot as u32;
         }
         // The repetition number of each job: its agent's practice at the task plus
         // the number of earlier jobs of the same task in the agent's list.
-        let mut repetition_in_list = vec![0u32; n];
-        let mut agent_previous_of_job = vec![NO_SLOT; n];
+        scratch.repetition_in_list.clear();
+        scratch.repetition_in_list.resize(n, 0);
+        scratch.agent_previous_of_job.clear();
+        scratch.agent_previous_of_job.resize(n, NO_SLOT);
         for list in schedule.lists() {
-            let mut done_per_task: Vec<u32> = vec![0; problem.tasks().len()];
+            scratch.done_per_task.clear();
+            scratch.done_per_task.resize(problem.tasks().len(), 0);
             for (i, &job) in list.iter().enumerate() {
                 let task = problem.job(job).task.index();
-                repetition_in_list[job.index()] = done_per_task[task];
-                done_per_task[task] += 1;
+                scratch.repetition_in_list[job.index()] = scratch.done_per_task[task];
+                scratch.done_per_task[task] += 1;
                 if i > 0 {
-                    agent_previous_of_job[job.index()] = slot_of_job[list[i - 1].index()];
+                    scratch.agent_previous_of_job[job.index()] =
+                        self.slot_of_job[list[i - 1].index()];
                 }
             }
         }
-        let mut plan = Plan {
-            job_of_slot: order.to_vec(),
-            slot_of_job,
-            agent_previous: Vec::with_capacity(n),
-            pred_start: Vec::with_capacity(n + 1),
-            pred_slot: Vec::new(),
-            pred_wait: Vec::new(),
-            mean: Vec::with_capacity(n),
-            sd: Vec::with_capacity(n),
-            min: Vec::with_capacity(n),
-            max: Vec::with_capacity(n),
-            repetition: Vec::with_capacity(n),
-            deadlines: Vec::new(),
-            sinks: Vec::new(),
-            input_start: Vec::new(),
-            input_slot: Vec::new(),
-            input_wait: Vec::new(),
-        };
-        plan.pred_start.push(0);
+        self.job_of_slot.clear();
+        self.job_of_slot.extend_from_slice(order);
+        for v in [&mut self.agent_previous, &mut self.pred_start] {
+            v.clear();
+        }
+        self.pred_slot.clear();
+        self.pred_wait.clear();
+        for v in [&mut self.mean, &mut self.sd, &mut self.min, &mut self.max] {
+            v.clear();
+        }
+        self.repetition.clear();
+        self.input_slot.clear();
+        self.input_wait.clear();
+        self.pred_start.push(0);
         for &job in order {
             let spec = problem.job(job);
             let agent = schedule.agent_of(job);
             let skill = problem
                 .skill(agent, spec.task)
                 .expect("a valid schedule assigns jobs to skilled agents");
-            let n_before = repetition_in_list[job.index()];
-            plan.agent_previous.push(agent_previous_of_job[job.index()]);
+            let n_before = scratch.repetition_in_list[job.index()];
+            self.agent_previous
+                .push(scratch.agent_previous_of_job[job.index()]);
             for &(before, wait) in problem.predecessors(job) {
-                plan.pred_slot.push(plan.slot_of_job[before.index()]);
-                plan.pred_wait.push(wait);
+                self.pred_slot.push(self.slot_of_job[before.index()]);
+                self.pred_wait.push(wait);
             }
-            plan.pred_start.push(plan.pred_slot.len() as u32);
-            plan.mean.push(skill.mean_of_repetition(n_before));
-            plan.sd.push(skill.sd);
-            plan.min.push(spec.min);
-            plan.max.push(spec.max);
-            plan.repetition
+            self.pred_start.push(self.pred_slot.len() as u32);
+            self.mean.push(
+                problem
+                    .repetition_mean(agent, spec.task, n_before)
+                    .expect("a valid schedule assigns jobs to skilled agents"),
+            );
+            self.sd.push(skill.sd);
+            self.min.push(spec.min);
+            self.max.push(spec.max);
+            self.repetition
                 .push(u64::from(skill.practice) + u64::from(n_before));
         }
-        plan.prune_inputs(schedule, problem.agents().len());
-        let mut has_successor = vec![false; n];
+        self.prune_inputs(schedule, problem.agents().len());
+        let scratch = &mut self.scratch;
+        scratch.has_successor.clear();
+        scratch.has_successor.resize(n, false);
         for s in 0..n {
-            if plan.agent_previous[s] != NO_SLOT {
-                has_successor[plan.agent_previous[s] as usize] = true;
+            if self.agent_previous[s] != NO_SLOT {
+                scratch.has_successor[self.agent_previous[s] as usize] = true;
             }
         }
-        for &p in &plan.pred_slot {
-            has_successor[p as usize] = true;
+        for &p in &self.pred_slot {
+            scratch.has_successor[p as usize] = true;
         }
-        plan.sinks = (0..n as u32)
-            .filter(|&s| !has_successor[s as usize])
-            .collect();
-        plan.deadlines = problem
-            .deadlines()
-            .iter()
-            .map(|d| match *d {
+        self.sinks.clear();
+        self.sinks
+            .extend((0..n as u32).filter(|&s| !scratch.has_successor[s as usize]));
+        self.deadlines.clear();
+        let slot_of_job = &self.slot_of_job;
+        self.deadlines
+            .extend(problem.deadlines().iter().map(|d| match *d {
                 Deadline::Absolute { job, by } => SlotDeadline::Absolute {
-                    slot: plan.slot_of_job[job.index()],
+                    slot: slot_of_job[job.index()],
                     by,
                 },
                 Deadline::Relative { from, to, within } => SlotDeadline::Relative {
-                    from: plan.slot_of_job[from.index()],
-                    to: plan.slot_of_job[to.index()],
+                    from: slot_of_job[from.index()],
+                    to: slot_of_job[to.index()],
                     within,
                 },
-            })
-            .collect();
-        plan
+            }));
     }
 
     /// Number of jobs (slots).
@@ -255,14 +285,22 @@ impl Plan {
     /// `position(p) < last[q][agent(p)]`. Cost: agents words per slot.
     fn prune_inputs(&mut self, schedule: &Schedule, n_agents: usize) {
         let n = self.len();
-        let mut agent_of = vec![0u32; n];
-        let mut position = vec![0u32; n];
-        for (s, &job) in self.job_of_slot.iter().enumerate() {
-            agent_of[s] = schedule.agent_of(job).0;
-            position[s] = schedule.position_of(job) as u32;
+        let PlanScratch {
+            agent_of,
+            position,
+            last,
+            candidates,
+            ..
+        } = &mut self.scratch;
+        agent_of.clear();
+        position.clear();
+        for &job in &self.job_of_slot {
+            agent_of.push(schedule.agent_of(job).0);
+            position.push(schedule.position_of(job) as u32);
         }
-        let mut last = vec![0u32; n * n_agents];
-        let mut candidates: Vec<(u32, f64)> = Vec::new();
+        last.clear();
+        last.resize(n * n_agents, 0);
+        candidates.clear();
         self.input_start.clear();
         self.input_start.push(0);
         for s in 0..n {
@@ -280,7 +318,7 @@ impl Plan {
             }
             // The ancestry of s: the union of its candidates' ancestries.
             let row_start = s * n_agents;
-            for &(c, _) in &candidates {
+            for &(c, _) in candidates.iter() {
                 let c = c as usize;
                 for g in 0..n_agents {
                     let v = last[c * n_agents + g];
@@ -425,4 +463,80 @@ pub struct Timing {
     pub makespan: f64,
     /// Slack of each deadline, in problem order (negative when missed).
     pub deadline_slack: Vec<f64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{GeneratorConfig, generate};
+    use crate::search::greedy::randomized;
+    use rand::SeedableRng;
+
+    fn same(a: &Plan, b: &Plan) {
+        assert_eq!(a.job_of_slot, b.job_of_slot);
+        assert_eq!(a.slot_of_job, b.slot_of_job);
+        assert_eq!(a.agent_previous, b.agent_previous);
+        assert_eq!(a.pred_start, b.pred_start);
+        assert_eq!(a.pred_slot, b.pred_slot);
+        assert_eq!(a.pred_wait, b.pred_wait);
+        assert_eq!(a.mean, b.mean);
+        assert_eq!(a.sd, b.sd);
+        assert_eq!(a.min, b.min);
+        assert_eq!(a.max, b.max);
+        assert_eq!(a.repetition, b.repetition);
+        assert_eq!(a.deadlines, b.deadlines);
+        assert_eq!(a.sinks, b.sinks);
+        assert_eq!(a.input_start, b.input_start);
+        assert_eq!(a.input_slot, b.input_slot);
+        assert_eq!(a.input_wait, b.input_wait);
+    }
+
+    #[test]
+    fn a_rebuilt_plan_is_the_plan_new_builds() {
+        // One plan rebuilt over schedules of problems of different sizes,
+        // larger first, so stale entries would show.
+        let mut plan = Plan::default();
+        for (jobs, agents, seed) in [(80, 5, 1), (30, 3, 2), (50, 2, 3)] {
+            let config = GeneratorConfig {
+                jobs,
+                agents,
+                ..GeneratorConfig::default()
+            };
+            let problem = Problem::from_file(generate(&config, seed).unwrap()).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            for _ in 0..5 {
+                let schedule = randomized(&problem, &mut rng);
+                plan.rebuild(&problem, &schedule);
+                same(&plan, &Plan::new(&problem, &schedule));
+            }
+        }
+    }
+
+    #[test]
+    fn the_tabled_means_are_the_curve_means() {
+        let config = GeneratorConfig {
+            jobs: 40,
+            agents: 3,
+            ..GeneratorConfig::default()
+        };
+        let problem = Problem::from_file(generate(&config, 4).unwrap()).unwrap();
+        for (a, _) in problem.agents().iter().enumerate() {
+            let agent = crate::ids::AgentId::from_index(a);
+            for (t, _) in problem.tasks().iter().enumerate() {
+                let task = crate::ids::TaskId::from_index(t);
+                match problem.skill(agent, task) {
+                    // Within the table and beyond it.
+                    Some(skill) => {
+                        for n in [0, 1, 2, 5, 39, 1_000, 5_000] {
+                            assert_eq!(
+                                problem.repetition_mean(agent, task, n).unwrap().to_bits(),
+                                skill.mean_of_repetition(n).to_bits()
+                            );
+                        }
+                    }
+                    None => assert_eq!(problem.repetition_mean(agent, task, 0), None),
+                }
+            }
+        }
+    }
 }

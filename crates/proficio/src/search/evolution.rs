@@ -40,7 +40,8 @@ use rayon::prelude::*;
 use crate::ids::{AgentId, JobId};
 use crate::model::Problem;
 use crate::schedule::Schedule;
-use crate::search::objective::{Objective, Score, Scorer};
+use crate::search::objective::{MakespanMode, Objective, Score, Scorer, diversity_of_lists};
+use crate::search::screen::NominalScreen;
 
 /// The facts a search works on.
 #[derive(Clone, Debug)]
@@ -101,6 +102,9 @@ pub struct State {
     pub generation: usize,
     /// Schedules scored so far.
     pub evaluations: u64,
+    /// Of those, the ones the Gaussian bound was run on (the others were
+    /// screened out by their nominal makespan).
+    pub bounded: u64,
     /// Mutated children rejected because their orders contradicted the precedences.
     pub rejected: u64,
     /// Generations since the best score last improved.
@@ -194,6 +198,8 @@ pub struct SearchResult {
     pub generations: usize,
     /// Schedules scored.
     pub evaluations: u64,
+    /// Of those, the ones the Gaussian bound was run on.
+    pub bounded: u64,
     /// Time taken.
     pub elapsed: Duration,
     /// Why it stopped.
@@ -242,6 +248,7 @@ pub fn run(
         best: state.best().clone(),
         generations: state.generation,
         evaluations: state.evaluations,
+        bounded: state.bounded,
         elapsed: clock.elapsed(),
         stop,
         history,
@@ -659,27 +666,59 @@ fn score_lists(
     // `None`: not scored, the time being up; `Some(Err)`: not a valid schedule.
     let outcomes: Vec<Option<Result<Option<Candidate>, ()>>> = children
         .into_par_iter()
-        .map_init(Scorer::default, |scorer, lists| {
-            if deadline.is_some_and(|d| Instant::now() >= d) {
-                return None;
-            }
-            let Ok(schedule) = Schedule::new(problem.problem, lists) else {
-                return Some(Err(()));
-            };
-            let plan = crate::timing::Plan::new(problem.problem, &schedule);
-            let Some(score) =
-                scorer.score_below(problem.problem, &schedule, &plan, objective, threshold)
-            else {
-                return Some(Ok(None));
-            };
-            let (start, finish) = scorer.nominal_times();
-            let critical = critical_chain(&plan, start, finish);
-            Some(Ok(Some(Candidate {
-                schedule,
-                score,
-                critical,
-            })))
-        })
+        .map_init(
+            || {
+                (
+                    Scorer::default(),
+                    NominalScreen::default(),
+                    crate::timing::Plan::default(),
+                )
+            },
+            |(scorer, screen, plan), lists| {
+                if deadline.is_some_and(|d| Instant::now() >= d) {
+                    return None;
+                }
+                // The screen first, on the lists alone: most children end
+                // here, and building their schedule and plan would cost more
+                // than the screen itself.
+                let Some(nominal) = screen.nominal(problem.problem, &lists) else {
+                    return Some(Err(()));
+                };
+                if threshold.is_finite() {
+                    let z2 = if objective.lambda == 0.0 {
+                        0.0
+                    } else {
+                        diversity_of_lists(problem.problem, &lists)
+                    };
+                    // Both are lower bounds of z1 where it is the bound's
+                    // quantile; only the nominal makespan where it is the
+                    // expected-duration makespan.
+                    let z1_below = match objective.makespan {
+                        MakespanMode::Bound => nominal.makespan.max(nominal.quantile_below),
+                        MakespanMode::Mean => nominal.makespan,
+                    };
+                    if z1_below + objective.lambda * z2 >= threshold {
+                        return Some(Ok(None));
+                    }
+                }
+                let Ok(schedule) = Schedule::new(problem.problem, lists) else {
+                    return Some(Err(()));
+                };
+                plan.rebuild(problem.problem, &schedule);
+                let Some(score) =
+                    scorer.score_below(problem.problem, &schedule, plan, objective, threshold)
+                else {
+                    return Some(Ok(None));
+                };
+                let (start, finish) = scorer.nominal_times();
+                let critical = critical_chain(plan, start, finish);
+                Some(Ok(Some(Candidate {
+                    schedule,
+                    score,
+                    critical,
+                })))
+            },
+        )
         .collect();
     let skipped = outcomes.iter().filter(|o| o.is_none()).count() as u64;
     let rejected = outcomes
@@ -746,11 +785,13 @@ impl SearchMethod for Evolution {
         population.append(&mut rest);
         let rejected = rejected + rejected_start;
         let evaluations = offered - rejected - skipped;
+        let bounded = population.len() as u64;
         sort_population(&mut population);
         State {
             population,
             generation: 0,
             evaluations,
+            bounded,
             rejected,
             stalled: 0,
         }
@@ -810,6 +851,7 @@ impl SearchMethod for Evolution {
             score_lists(problem, children, threshold, self.deadline);
         state.rejected += rejected;
         state.evaluations += offered - rejected - skipped;
+        state.bounded += scored.len() as u64;
         state.population.append(&mut scored);
         sort_population(&mut state.population);
         keep_distinct(&mut state.population, self.population.max(1));

@@ -14,4 +14,5 @@ pub mod evolution;
 pub mod exact;
 pub mod greedy;
 pub mod objective;
+pub mod screen;
 pub mod solve;

@@ -105,12 +105,18 @@ pub fn makespan_term(mode: MakespanMode, plan: &Plan, bound: &BoundSummary) -> f
 /// often `a` has done `t`: its completed `practice` plus the jobs of `t` this
 /// schedule gives it. Agents without the skill take no part.
 pub fn diversity_term(problem: &Problem, schedule: &Schedule) -> f64 {
+    diversity_of_lists(problem, schedule.lists())
+}
+
+/// [`diversity_term`] of the schedule that `lists` (indexed by agent)
+/// describe, for a search that screens candidates before building them.
+pub fn diversity_of_lists(problem: &Problem, lists: &[Vec<crate::ids::JobId>]) -> f64 {
     let (n_agents, n_tasks) = (problem.agents().len(), problem.tasks().len());
     if n_agents == 0 || n_tasks == 0 {
         return 0.0;
     }
     let mut repetitions = vec![0.0f64; n_agents * n_tasks];
-    for (a, list) in schedule.lists().iter().enumerate() {
+    for (a, list) in lists.iter().enumerate() {
         for &job in list {
             repetitions[a * n_tasks + problem.job(job).task.index()] += 1.0;
         }

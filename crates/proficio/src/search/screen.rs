@@ -1,0 +1,333 @@
+//! The nominal screen of a candidate: its makespan with every duration at its
+//! nominal value, straight from the agents' lists.
+//!
+//! Most children of a generation cannot enter the population: their nominal
+//! makespan (a lower estimate of the bound's quantile) is already no better
+//! than the worst schedule kept. Building a [`crate::Schedule`] and a
+//! [`crate::Plan`] for each of them (about twenty vectors) only to read that
+//! one number cost more than the number itself, so the screen computes it
+//! from the lists with buffers kept between candidates, and checks on the way
+//! that the orders do not contradict the precedences. Only the children that
+//! pass are built and run through the bound.
+//!
+//! The pass visits the jobs in exactly the order of [`crate::Schedule`]'s
+//! topological sort (Kahn's algorithm, the same queue discipline) and applies
+//! the same operations as [`crate::Plan::nominal_makespan_and_mean_finish`],
+//! so the two agree to the last bit: a child's screen and its later score
+//! never disagree about the threshold.
+
+use std::collections::VecDeque;
+
+use crate::constraints::precedence_release;
+use crate::ids::JobId;
+use crate::model::Problem;
+
+/// An upper bound of `P(N > 8)` for a standard normal `N` (6.2210e-16).
+const SF_8: f64 = 6.23e-16;
+
+/// Marks a job not yet placed in any list.
+const UNPLACED: u32 = u32::MAX;
+
+/// Buffers of the nominal pass, kept between candidates.
+#[derive(Clone, Debug, Default)]
+pub struct NominalScreen {
+    agent_of: Vec<u32>,
+    position: Vec<u32>,
+    repetition: Vec<u32>,
+    indegree: Vec<u32>,
+    finish: Vec<f64>,
+    ready: VecDeque<u32>,
+    done_per_task: Vec<u32>,
+    path: Vec<Path>,
+    /// The risk and number of jobs for which `z` was computed, cached
+    /// between candidates.
+    risk: f64,
+    jobs: usize,
+    z: f64,
+}
+
+/// What the screen found of one candidate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Nominal {
+    /// The makespan with nominal durations.
+    pub makespan: f64,
+    /// The mean of the jobs' nominal finish times (the search's tie-break).
+    pub mean_finish: f64,
+    /// A lower bound of the makespan's `1 - risk` quantile, hence of the
+    /// Gaussian bound's (which is above the true one): see [`Path`].
+    pub quantile_below: f64,
+}
+
+/// A chain of jobs and waits, as a lower bound of its length: a constant
+/// plus a sum of independent normal draws.
+///
+/// Every job finishes no earlier than any chain of jobs and waits that ends
+/// with it, and a duration `clamp(N, min, max)` is at least `N` when `max` is
+/// infinite and at least `min` always. So the makespan is at least
+/// `constant + N(mean, variance)` along any chain, and its `1 - risk`
+/// quantile at least that sum's, `constant + mean + z sqrt(variance)` with `z
+/// = Phi^-1(1 - risk)`. The screen follows the chain that releases each job
+/// under nominal durations. Where durations have spread this is far closer
+/// to the bound's quantile than the nominal makespan is, so many more
+/// children are screened out without running the bound, and since it is a
+/// true lower bound no child that could enter the population is lost.
+///
+/// An upper clamp `max` at least 8 sd above the mean is treated as absent: the
+/// draw exceeds it with probability at most `SF_8`, so along a chain of such
+/// jobs `P(length <= t) <= Phi((t - constant - mean) / sd) + jobs * SF_8`,
+/// and the quantile is taken at `1 - risk - jobs * SF_8` (every job counted,
+/// so that `z` is computed once per problem).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Path {
+    constant: f64,
+    mean: f64,
+    variance: f64,
+}
+
+impl Path {
+    fn quantile(&self, z: f64) -> f64 {
+        self.constant + self.mean + z * self.variance.sqrt()
+    }
+}
+
+impl NominalScreen {
+    /// The nominal makespan and mean finish of the schedule that `lists`
+    /// (indexed by agent) describe, or `None` when the lists do not make a
+    /// schedule: a job missing, listed twice or given to an agent without the
+    /// skill, or orders that contradict the precedences.
+    pub fn nominal(&mut self, problem: &Problem, lists: &[Vec<JobId>]) -> Option<Nominal> {
+        let n = problem.jobs().len();
+        if lists.len() != problem.agents().len() {
+            return None;
+        }
+        self.agent_of.clear();
+        self.agent_of.resize(n, UNPLACED);
+        self.position.clear();
+        self.position.resize(n, 0);
+        self.repetition.clear();
+        self.repetition.resize(n, 0);
+        for (a, list) in lists.iter().enumerate() {
+            self.done_per_task.clear();
+            self.done_per_task.resize(problem.tasks().len(), 0);
+            for (i, &job) in list.iter().enumerate() {
+                let j = job.index();
+                if j >= n || self.agent_of[j] != UNPLACED {
+                    return None;
+                }
+                let task = problem.job(job).task;
+                self.agent_of[j] = a as u32;
+                self.position[j] = i as u32;
+                self.repetition[j] = self.done_per_task[task.index()];
+                self.done_per_task[task.index()] += 1;
+            }
+        }
+        if self.agent_of.contains(&UNPLACED) {
+            return None;
+        }
+        self.indegree.clear();
+        self.indegree.extend((0..n).map(|j| {
+            problem.predecessors(JobId::from_index(j)).len() as u32
+                + u32::from(self.position[j] > 0)
+        }));
+        self.ready.clear();
+        self.ready
+            .extend((0..n as u32).filter(|&j| self.indegree[j as usize] == 0));
+        self.finish.clear();
+        self.finish.resize(n, 0.0);
+        self.path.clear();
+        self.path.resize(n, Path::default());
+        if self.risk.to_bits() != problem.risk().to_bits() || self.jobs != n {
+            // Each job whose upper clamp is treated as absent may exceed it
+            // with probability at most SF_8 (see `Path`): that much risk is
+            // given up once per job.
+            self.risk = problem.risk();
+            self.jobs = n;
+            self.z = crate::normal::inverse_sf((problem.risk() + n as f64 * SF_8).min(1.0));
+        }
+        let (mut makespan, mut sum, mut placed) = (0.0f64, 0.0f64, 0usize);
+        let mut quantile_below = f64::NEG_INFINITY;
+        while let Some(j) = self.ready.pop_front() {
+            let j = j as usize;
+            let job = JobId::from_index(j);
+            let agent = self.agent_of[j] as usize;
+            let position = self.position[j] as usize;
+            // The start, and the path of jobs and waits that releases it.
+            let (mut t, mut path) = if position == 0 {
+                (0.0, Path::default())
+            } else {
+                let previous = lists[agent][position - 1].index();
+                (self.finish[previous], self.path[previous])
+            };
+            for &(before, wait) in problem.predecessors(job) {
+                let release = precedence_release(self.finish[before.index()], wait);
+                if release > t {
+                    path = self.path[before.index()];
+                    path.constant += wait;
+                }
+                t = t.max(release);
+            }
+            let spec = problem.job(job);
+            let agent_id = crate::ids::AgentId::from_index(agent);
+            let mean = problem.repetition_mean(agent_id, spec.task, self.repetition[j])?;
+            let duration = mean.clamp(spec.min, spec.max);
+            // Below the duration: the normal draw itself when the upper
+            // clamp is absent or 8 sd away (`max(N, min) >= N`), else the
+            // lower clamp; an exact constant without spread.
+            let sd = problem.skill(agent_id, spec.task).map_or(0.0, |k| k.sd);
+            if sd == 0.0 {
+                path.constant += duration;
+            } else if spec.max - mean >= 8.0 * sd {
+                path.mean += mean;
+                path.variance += sd * sd;
+            } else {
+                path.constant += spec.min;
+            }
+            self.path[j] = path;
+            quantile_below = quantile_below.max(path.quantile(self.z));
+            let f = t + duration;
+            self.finish[j] = f;
+            makespan = makespan.max(f);
+            sum += f;
+            placed += 1;
+            for &s in problem.successors(job) {
+                self.indegree[s.index()] -= 1;
+                if self.indegree[s.index()] == 0 {
+                    self.ready.push_back(s.0);
+                }
+            }
+            if let Some(&next) = lists[agent].get(position + 1) {
+                self.indegree[next.index()] -= 1;
+                if self.indegree[next.index()] == 0 {
+                    self.ready.push_back(next.0);
+                }
+            }
+        }
+        (placed == n).then(|| Nominal {
+            makespan,
+            mean_finish: sum / n.max(1) as f64,
+            // A hair lower, so that rounding never lifts it above the bound.
+            quantile_below: quantile_below - 1e-9 * (1.0 + quantile_below.abs()),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{GeneratorConfig, generate};
+    use crate::schedule::Schedule;
+    use crate::search::greedy::randomized;
+    use crate::timing::Plan;
+    use rand::SeedableRng;
+
+    #[test]
+    fn the_screen_agrees_with_the_plan_to_the_last_bit() {
+        let mut screen = NominalScreen::default();
+        for (jobs, agents, seed) in [(12, 2, 1), (50, 3, 2), (120, 6, 3)] {
+            let config = GeneratorConfig {
+                jobs,
+                agents,
+                ..GeneratorConfig::default()
+            };
+            let problem = Problem::from_file(generate(&config, seed).unwrap()).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            for _ in 0..20 {
+                let schedule = randomized(&problem, &mut rng);
+                let plan = Plan::new(&problem, &schedule);
+                let (makespan, mean) =
+                    plan.nominal_makespan_and_mean_finish(&mut Vec::new(), &mut Vec::new());
+                let got = screen.nominal(&problem, schedule.lists()).unwrap();
+                assert_eq!(got.makespan.to_bits(), makespan.to_bits());
+                assert_eq!(got.mean_finish.to_bits(), mean.to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn the_lower_bound_is_below_the_bound_and_above_the_nominal_makespan_of_chains() {
+        let objective = crate::search::objective::Objective::default();
+        let mut scorer = crate::search::objective::Scorer::default();
+        let mut screen = NominalScreen::default();
+        let mut closer = 0;
+        for (jobs, agents, seed) in [(12, 2, 1), (50, 3, 2), (120, 6, 3)] {
+            let config = GeneratorConfig {
+                jobs,
+                agents,
+                ..GeneratorConfig::default()
+            };
+            let problem = Problem::from_file(generate(&config, seed).unwrap()).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            for _ in 0..20 {
+                let schedule = randomized(&problem, &mut rng);
+                let got = screen.nominal(&problem, schedule.lists()).unwrap();
+                let score = scorer.score(&problem, &schedule, &objective);
+                assert!(
+                    got.quantile_below <= score.z1,
+                    "{} above the bound's {}",
+                    got.quantile_below,
+                    score.z1
+                );
+                closer += usize::from(got.quantile_below > got.makespan);
+            }
+        }
+        // The point of it: with spread in the durations it screens more
+        // than the nominal makespan does.
+        assert!(closer >= 50, "above the nominal makespan on {closer} of 60");
+    }
+
+    #[test]
+    fn without_spread_the_lower_bound_is_the_nominal_makespan() {
+        let problem = Problem::from_file(crate::benchmarks::hri_benchmark(16, 3)).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut screen = NominalScreen::default();
+        for _ in 0..20 {
+            let schedule = randomized(&problem, &mut rng);
+            let got = screen.nominal(&problem, schedule.lists()).unwrap();
+            let makespan = Plan::new(&problem, &schedule).expected_timing().makespan;
+            assert!(got.quantile_below <= makespan);
+            assert!(got.quantile_below >= makespan - 1e-6 * makespan);
+        }
+    }
+
+    #[test]
+    fn lists_that_are_not_a_schedule_are_refused() {
+        let config = GeneratorConfig {
+            jobs: 20,
+            agents: 3,
+            ..GeneratorConfig::default()
+        };
+        let problem = Problem::from_file(generate(&config, 5).unwrap()).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let schedule = randomized(&problem, &mut rng);
+        let mut screen = NominalScreen::default();
+        assert!(screen.nominal(&problem, schedule.lists()).is_some());
+        // A job dropped, then listed twice.
+        let mut lists = schedule.lists().to_vec();
+        let a = lists.iter().position(|l| !l.is_empty()).unwrap();
+        let job = lists[a].pop().unwrap();
+        assert!(screen.nominal(&problem, &lists).is_none());
+        lists[a].push(job);
+        lists[a].push(job);
+        assert!(screen.nominal(&problem, &lists).is_none());
+        // A precedence reversed within one agent's list: a cycle, which the
+        // schedule's own validation refuses too.
+        let (before, after, agent) = problem
+            .precedences()
+            .iter()
+            .find_map(|p| {
+                let (b, a) = (problem.job(p.before).task, problem.job(p.after).task);
+                (0..problem.agents().len())
+                    .map(crate::ids::AgentId::from_index)
+                    .find(|&g| problem.skill(g, b).is_some() && problem.skill(g, a).is_some())
+                    .map(|g| (p.before, p.after, g))
+            })
+            .expect("the generated problem has a precedence two tasks of one agent");
+        let mut lists = schedule.lists().to_vec();
+        for list in &mut lists {
+            list.retain(|&j| j != before && j != after);
+        }
+        lists[agent.index()].extend([after, before]);
+        assert!(Schedule::new(&problem, lists.clone()).is_err());
+        assert!(screen.nominal(&problem, &lists).is_none());
+    }
+}
