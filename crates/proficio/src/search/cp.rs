@@ -1311,3 +1311,363 @@ impl Model {
         }))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::benchmarks::hri_benchmark;
+    use crate::format::{
+        AgentEntry, AgentKind, DeadlineEntry, FORMAT_VERSION, JobEntry, PrecedenceEntry,
+        ProblemFile, SkillEntry,
+    };
+    use crate::search::exact::{self, ExhaustiveLimits, MilpOutcome};
+    use rand::SeedableRng;
+
+    const LIMIT: Duration = Duration::from_secs(20);
+
+    fn config() -> CpConfig {
+        CpConfig {
+            time_limit: LIMIT,
+            ..CpConfig::default()
+        }
+    }
+
+    fn hri(tasks: usize, seed: u64) -> Problem {
+        Problem::from_file(hri_benchmark(tasks, seed)).unwrap()
+    }
+
+    fn meets_deadlines(problem: &Problem, schedule: &Schedule) -> bool {
+        let timing = Plan::new(problem, schedule).expected_timing();
+        timing.deadline_slack.iter().all(|&s| s >= 0.0)
+    }
+
+    fn skill(agent: &str, task: &str, c: f64) -> SkillEntry {
+        SkillEntry {
+            agent: agent.into(),
+            task: task.into(),
+            c,
+            k: 0.0,
+            beta: 0.0,
+            sd: 0.0,
+            practice: 0,
+            extra: Default::default(),
+        }
+    }
+
+    /// A random deterministic problem of 2 to 7 jobs and 2 or 3 agents with
+    /// precedences, waits, absolute and relative deadlines (some unmeetable),
+    /// clamps and missing skills (the recipe of the exact solvers' tests).
+    fn tiny_problem(seed: u64) -> Problem {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n_agents = rng.random_range(2..=3usize);
+        let n_jobs = rng.random_range(2..=7usize);
+        let agents = (0..n_agents)
+            .map(|a| AgentEntry {
+                id: format!("a{a}"),
+                kind: if a == 0 {
+                    AgentKind::Robot
+                } else {
+                    AgentKind::Human
+                },
+            })
+            .collect();
+        let (mut skills, mut jobs) = (Vec::new(), Vec::new());
+        for j in 0..n_jobs {
+            let task = format!("t{j}");
+            let always = rng.random_range(0..n_agents);
+            for a in 0..n_agents {
+                if a == always || rng.random_bool(0.7) {
+                    let c = f64::from(rng.random_range(1u32..=20));
+                    skills.push(skill(&format!("a{a}"), &task, c));
+                }
+            }
+            let clamp = rng.random_bool(0.2);
+            jobs.push(JobEntry {
+                id: format!("j{j}"),
+                task,
+                min: clamp.then_some(5.0),
+                max: clamp.then_some(15.0),
+            });
+        }
+        let mut precedence = Vec::new();
+        for after in 1..n_jobs {
+            for before in 0..after {
+                if rng.random_bool(0.2) {
+                    let wait = if rng.random_bool(0.5) {
+                        f64::from(rng.random_range(1u32..=10))
+                    } else {
+                        0.0
+                    };
+                    precedence.push(PrecedenceEntry {
+                        before: format!("j{before}"),
+                        after: format!("j{after}"),
+                        wait,
+                    });
+                }
+            }
+        }
+        let mut deadlines = Vec::new();
+        for j in 0..n_jobs {
+            if rng.random_bool(0.25) {
+                deadlines.push(DeadlineEntry {
+                    job: Some(format!("j{j}")),
+                    by: Some(f64::from(rng.random_range(5u32..=60))),
+                    ..DeadlineEntry::default()
+                });
+            }
+        }
+        if rng.random_bool(0.3) {
+            let (from, to) = (rng.random_range(0..n_jobs), rng.random_range(0..n_jobs));
+            deadlines.push(DeadlineEntry {
+                from: Some(format!("j{from}")),
+                to: Some(format!("j{to}")),
+                within: Some(f64::from(rng.random_range(10u32..=50))),
+                ..DeadlineEntry::default()
+            });
+        }
+        Problem::from_file(ProblemFile {
+            version: FORMAT_VERSION,
+            risk: 0.05,
+            agents,
+            skills,
+            jobs,
+            precedence,
+            deadlines,
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn the_optimum_of_tiny_problems_is_the_exhaustive_one() {
+        let (mut feasible, mut infeasible) = (0, 0);
+        for seed in 0..40 {
+            let problem = tiny_problem(seed);
+            let expected = exact::exhaustive(&problem, ExhaustiveLimits::default()).unwrap();
+            let outcome = solve(&problem, &config()).unwrap();
+            match (expected, outcome) {
+                (Some(e), CpOutcome::Optimal(s)) => {
+                    assert_eq!(s.makespan, e.makespan, "seed {seed}");
+                    assert!(meets_deadlines(&problem, &s.schedule), "seed {seed}");
+                    feasible += 1;
+                }
+                (None, CpOutcome::Infeasible) => infeasible += 1,
+                (e, o) => panic!("seed {seed}: exhaustive {e:?}, CP {o:?}"),
+            }
+        }
+        // Both kinds of answer were exercised.
+        assert!(feasible > 12 && infeasible > 2, "{feasible} / {infeasible}");
+    }
+
+    /// The relative-deadline problem of the exact solvers' tests: with free
+    /// start times `from` would wait until 5 (makespan 15), but jobs start as
+    /// early as they can, so the optimum is 20; with `from` due by 12 as well
+    /// no as-early-as-possible schedule works.
+    const RELATIVE: &str = r#"{"version": 1,
+      "agents": [{"id": "ann", "kind": "human"}, {"id": "bob", "kind": "robot"}],
+      "skills": [{"agent": "ann", "task": "x", "c": 10, "k": 0, "beta": 0, "sd": 0},
+                 {"agent": "bob", "task": "y", "c": 5, "k": 0, "beta": 0, "sd": 0}],
+      "jobs": [{"id": "x", "task": "x"}, {"id": "from", "task": "y"}, {"id": "to", "task": "y"}],
+      "precedence": [{"before": "x", "after": "to"}],
+      "deadlines": [{"from": "from", "to": "to", "within": 10}"#;
+
+    #[test]
+    fn relative_deadlines_follow_the_as_early_as_possible_semantics() {
+        let problem = Problem::from_json(&format!("{RELATIVE}]}}")).unwrap();
+        let outcome = solve(&problem, &config()).unwrap();
+        assert_eq!(outcome.solution().map(|s| s.makespan), Some(20.0));
+        assert!(outcome.is_optimal());
+        let problem =
+            Problem::from_json(&format!(r#"{RELATIVE}, {{"job": "from", "by": 12}}]}}"#)).unwrap();
+        assert_eq!(solve(&problem, &config()).unwrap(), CpOutcome::Infeasible);
+    }
+
+    #[test]
+    fn proven_optima_match_the_milp_on_benchmark_problems() {
+        let mut compared = 0;
+        for (tasks, seed) in [(9, 0), (9, 1), (10, 2), (12, 0), (12, 2)] {
+            let problem = hri(tasks, seed);
+            let cp = solve(&problem, &config()).unwrap();
+            let milp = exact::milp(&problem, LIMIT).unwrap();
+            if let (CpOutcome::Optimal(c), MilpOutcome::Optimal(m)) = (&cp, &milp) {
+                assert_eq!(c.makespan, m.makespan, "{tasks} tasks, seed {seed}");
+                compared += 1;
+            }
+            assert!(cp.is_optimal(), "{tasks} tasks, seed {seed}: {cp:?}");
+        }
+        assert!(compared >= 4, "only {compared} comparisons");
+    }
+
+    #[test]
+    fn the_solver_times_are_the_timing_of_its_schedules() {
+        // Without a warm start that the solver cannot beat, every best schedule
+        // comes from the solver; its own times must be the re-timing's.
+        let mut checked = 0;
+        for (tasks, seed) in [(9, 0), (10, 1), (12, 0), (12, 3), (14, 2)] {
+            let problem = hri(tasks, seed);
+            let frame = Frame::pinned(&problem, &config()).unwrap();
+            let run = run(&problem, &config(), &frame, None).unwrap();
+            let best = run.best.unwrap();
+            if best.cp_start.is_empty() {
+                continue;
+            }
+            let timing = Plan::new(&problem, &best.solution.schedule).expected_timing();
+            for j in 0..problem.jobs().len() {
+                assert_eq!(best.cp_start[j] as f64, timing.start[j], "job {j}");
+                assert_eq!(best.cp_finish[j] as f64, timing.finish[j], "job {j}");
+            }
+            assert_eq!(
+                best.cp_finish.iter().copied().max().unwrap() as f64,
+                best.solution.makespan
+            );
+            checked += 1;
+        }
+        assert!(
+            checked >= 3,
+            "only {checked} schedules came from the solver"
+        );
+    }
+
+    #[test]
+    fn pinned_jobs_keep_their_agent_and_place() {
+        let problem = hri(14, 4);
+        let warm = earliest_deadline_first(&problem);
+        // Pin the second job of each list (and so the first).
+        let pinned: Vec<JobId> = warm
+            .lists()
+            .iter()
+            .filter_map(|list| list.get(1).copied())
+            .collect();
+        let config = CpConfig {
+            warm_start: Some(warm.clone()),
+            pinned: pinned.clone(),
+            ..config()
+        };
+        let outcome = solve(&problem, &config).unwrap();
+        let solution = outcome.solution().unwrap();
+        for (a, list) in warm.lists().iter().enumerate() {
+            let head = &list[..list.len().min(2)];
+            assert_eq!(&solution.schedule.lists()[a][..head.len()], head);
+        }
+        assert!(meets_deadlines(&problem, &solution.schedule));
+        // Pins only restrict: never better than the free optimum.
+        let free = solve(&problem, &self::config()).unwrap();
+        assert!(free.solution().unwrap().makespan <= solution.makespan);
+    }
+
+    #[test]
+    fn repair_improves_or_declines_and_keeps_the_other_jobs() {
+        let problem = hri(24, 0);
+        let start = earliest_deadline_first(&problem);
+        let mut current = start.clone();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let config = CpConfig {
+            time_limit: Duration::from_millis(300),
+            ..CpConfig::default()
+        };
+        let mut improved = 0;
+        for _ in 0..6 {
+            let free = neighbourhood(&problem, &current, 8, &mut rng);
+            let before = Plan::new(&problem, &current).expected_timing().makespan;
+            if let Some((schedule, makespan)) = repair(&problem, &current, &free, &config) {
+                assert!(makespan < before);
+                assert_eq!(
+                    makespan,
+                    Plan::new(&problem, &schedule).expected_timing().makespan
+                );
+                assert!(meets_deadlines(&problem, &schedule));
+                for (a, list) in current.lists().iter().enumerate() {
+                    let kept: Vec<JobId> =
+                        list.iter().copied().filter(|j| !free.contains(j)).collect();
+                    let now: Vec<JobId> = schedule.lists()[a]
+                        .iter()
+                        .copied()
+                        .filter(|j| !free.contains(j))
+                        .collect();
+                    assert_eq!(kept, now, "agent {a}");
+                }
+                current = schedule;
+                improved += 1;
+            }
+        }
+        assert!(improved >= 1, "no repair improved the greedy schedule");
+    }
+
+    #[test]
+    fn learning_problems_get_a_scaled_surrogate_and_deadline_meeting_schedules() {
+        let generated = crate::generate::GeneratorConfig {
+            jobs: 15,
+            agents: 3,
+            ..Default::default()
+        };
+        let problem =
+            Problem::from_file(crate::generate::generate(&generated, 3).unwrap()).unwrap();
+        let greedy = earliest_deadline_first(&problem);
+        let config = CpConfig {
+            time_limit: Duration::from_secs(2),
+            warm_start: Some(greedy.clone()),
+            ..CpConfig::default()
+        };
+        let data = Data::new(&problem, Surrogate::Mean, &greedy).unwrap();
+        assert!(
+            data.scale != 1.0,
+            "learning curves give fractional durations"
+        );
+        let padded = Data::new(&problem, Surrogate::Padded { z: 1.0 }, &greedy).unwrap();
+        // Padding lengthens every duration (up to the rounding of the two
+        // scales, one unit each).
+        let longer = padded.dur.iter().zip(&data.dur).all(|(p, d)| match (p, d) {
+            (Some(p), Some(d)) => (*p + 1) as f64 / padded.scale >= (*d - 1) as f64 / data.scale,
+            (p, d) => p.is_none() && d.is_none(),
+        });
+        assert!(longer);
+        let outcome = solve(&problem, &config).unwrap();
+        if let Some(solution) = outcome.solution() {
+            assert!(meets_deadlines(&problem, &solution.schedule));
+            if meets_deadlines(&problem, &greedy) {
+                let greedy_ms = Plan::new(&problem, &greedy).expected_timing().makespan;
+                assert!(solution.makespan <= greedy_ms);
+            }
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_typed_errors() {
+        let problem = hri(5, 0);
+        let pins = CpConfig {
+            pinned: vec![JobId::from_index(0)],
+            ..config()
+        };
+        assert_eq!(solve(&problem, &pins), Err(CpError::PinsNeedWarmStart));
+        let nan = CpConfig {
+            durations: Surrogate::Padded { z: f64::NAN },
+            ..config()
+        };
+        assert!(matches!(
+            solve(&problem, &nan),
+            Err(CpError::InvalidPadding(_))
+        ));
+        let other = earliest_deadline_first(&hri(6, 0));
+        let mismatch = CpConfig {
+            warm_start: Some(other.clone()),
+            ..config()
+        };
+        assert!(matches!(
+            solve(&problem, &mismatch),
+            Err(CpError::ScheduleMismatch { .. })
+        ));
+        assert!(repair(&problem, &other, &[], &config()).is_none());
+        let zero = CpConfig {
+            time_limit: Duration::ZERO,
+            ..config()
+        };
+        // No time: the greedy schedule at best, never a claimed optimum unless
+        // the bounds alone prove it.
+        match solve(&problem, &zero).unwrap() {
+            CpOutcome::Optimal(s) | CpOutcome::Feasible { solution: s, .. } => {
+                assert!(meets_deadlines(&problem, &s.schedule))
+            }
+            CpOutcome::Unknown { .. } => {}
+            CpOutcome::Infeasible => panic!("the benchmark problems are feasible"),
+        }
+    }
+}
