@@ -747,8 +747,11 @@ type Var = AffineView<DomainId>;
 /// A schedule found, with its CP times.
 struct Found {
     solution: ExactSolution,
-    /// The solver's start and finish of each job, in CP units.
+    /// The solver's start and finish of each job, in CP units (empty for the
+    /// warm start). Only the tests read them: they check them against the timing.
+    #[cfg_attr(not(test), allow(dead_code))]
     cp_start: Vec<i64>,
+    #[cfg_attr(not(test), allow(dead_code))]
     cp_finish: Vec<i64>,
 }
 
