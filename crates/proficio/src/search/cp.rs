@@ -109,8 +109,30 @@
 //!
 //! # What it is good for (measured)
 //!
-//! See `BENCHMARKS.md`, "The CP engine (pumpkin-solver)", for the figures from
-//! `cargo run --release -p proficio --example cp_baseline`.
+//! Measured with `cargo run --release -p proficio --example cp_baseline` on
+//! [`crate::benchmarks::hri_benchmark`], seeds 0 to 4, against
+//! [`crate::search::exact::milp`] with the same limits (one run, 2 cores
+//! shared with other builds; the tables are in `BENCHMARKS.md`, "The CP
+//! engine (pumpkin-solver)"):
+//!
+//! - *Exact baseline up to about 20 jobs.* Every 16-job optimum is proven in
+//!   about 0.1 s (the MILP takes 0.6 s), 4 of 5 at 20 jobs within 10 s (the
+//!   MILP 2 of 5), and the two never disagreed on a proven optimum. At 30 and
+//!   44 jobs neither proves anything in 10 s. Lazy clause generation learns
+//!   from each conflict on the order literals, where microlp re-solves LPs
+//!   with big-M rows that bound little.
+//! - *Large-neighbourhood repair at 44 jobs.* [`repair`] of
+//!   [`neighbourhood`]s of 12 jobs, 0.5 s each, brings earliest-deadline-first
+//!   from 439 to 361 and from 569 to 440 in 10 s, where the MILP ends at 404
+//!   and 527: small neighbourhoods are proven optimal quickly, and the fixed
+//!   jobs' edge finding keeps the models small. On a generated 100-job
+//!   problem with learning it improved once in 27 calls: building the model
+//!   takes much of each call, and the surrogate's fixed practice is not the
+//!   re-timed one.
+//! - *Not a warm start at scale.* A full solve from earliest-deadline-first
+//!   at 44 jobs first improves after seconds or not at all in 10 s; only where
+//!   it proves optimality (up to about 20 jobs) is it the start to give the
+//!   search.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::{Duration, Instant};
