@@ -251,6 +251,13 @@ pub struct SolveArgs {
     /// Candidates kept per generation.
     #[arg(long, default_value_t = 24)]
     pub population: usize,
+    /// Problems with at most this many jobs are first solved by the CP engine
+    /// on a deterministic surrogate (durations at their means; for noisy
+    /// problems padded to mean + z sd at the risk), with up to half the time
+    /// limit; its schedule becomes the search's start when it ranks better.
+    /// 0 turns it off.
+    #[arg(long, default_value_t = proficio::search::solve::CP_START_JOBS)]
+    pub cp_start_jobs: usize,
     /// No progress line on stderr.
     #[arg(long)]
     pub quiet: bool,

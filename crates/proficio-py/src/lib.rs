@@ -441,6 +441,7 @@ fn solve(
         generations,
         time_limit,
         seed,
+        ..SolveConfig::default()
     };
     let solve_error = |e: proficio::search::solve::SolveError| input_error(e.to_string());
     config.check().map_err(solve_error)?;

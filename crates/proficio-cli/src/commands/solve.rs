@@ -7,6 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use proficio::evaluation::{EvaluateOptions, deadlines_at_risk, evaluate};
 use proficio::format::ScheduleFile;
 use proficio::risk::RiskAllocation;
+use proficio::search::cp::Surrogate;
 use proficio::search::evolution::Stop;
 use proficio::search::objective::{MakespanMode, Objective};
 use proficio::search::solve::{SolveConfig, Start, solve, start_from};
@@ -57,6 +58,7 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         generations: args.generations,
         time_limit: args.time_limit,
         seed: args.seed,
+        cp_start_jobs: args.cp_start_jobs,
     };
     config.check().map_err(|e| Failure::Usage(e.to_string()))?;
     let mut files = vec![args.problem.as_str()];
@@ -113,6 +115,29 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
             Stop::Generations => "",
         }
     )?;
+    if let Some(cp) = &solution.cp_start {
+        let surrogate = match cp.surrogate {
+            Surrogate::Mean => "durations at their means".to_string(),
+            Surrogate::Padded { z } => format!("durations padded to mean + {z:.3} sd"),
+        };
+        let found = match cp.makespan {
+            Some(m) => format!(
+                "makespan {m:.1} s{}",
+                if cp.proven { " (proven optimal)" } else { "" }
+            ),
+            None => "no schedule that meets the deadlines".to_string(),
+        };
+        writeln!(
+            err,
+            "CP start ({surrogate}): {found} in {:.2} s, {}",
+            cp.seconds,
+            if cp.taken {
+                "the search started from it"
+            } else {
+                "not better than the given start"
+            }
+        )?;
+    }
     writeln!(
         err,
         "objective z = {:.2} = z1 {:.2} + lambda {} x z2 {:.4}; makespan {:.0}% quantile (bound) {:.1} s, \

@@ -186,6 +186,30 @@ pub struct CpConfig {
     /// Jobs that keep their agent and their place at the head of its list in
     /// the warm start (with every job before them in that list).
     pub pinned: Vec<JobId>,
+    /// A limit on the solver's steps (the times it asks whether to stop, about
+    /// once per decision), beside the time limit. Unlike time it does not
+    /// depend on the machine, so a search bounded by generations stays
+    /// reproducible with the CP engine inside. `None`: time alone.
+    pub step_limit: Option<u64>,
+}
+
+/// Stops the solver at a wall-clock moment or after a number of steps,
+/// whichever comes first.
+struct Budget {
+    time: TimeBudget,
+    steps_left: Option<u64>,
+}
+
+impl pumpkin_solver::core::termination::TerminationCondition for Budget {
+    fn should_stop(&mut self) -> bool {
+        if let Some(left) = &mut self.steps_left {
+            if *left == 0 {
+                return true;
+            }
+            *left -= 1;
+        }
+        self.time.should_stop()
+    }
 }
 
 impl Default for CpConfig {
@@ -195,6 +219,7 @@ impl Default for CpConfig {
             time_limit: Duration::from_secs(10),
             warm_start: None,
             pinned: Vec::new(),
+            step_limit: None,
         }
     }
 }
@@ -903,7 +928,12 @@ fn run(
     let solved = catch_unwind(AssertUnwindSafe(|| {
         let mut brancher = solver.default_brancher();
         let mut resolver = ResolutionResolver::default();
-        let mut termination = TimeBudget::starting_now(remaining);
+        // One budget over every call of the loop below, so the limits bound
+        // the whole solve.
+        let mut termination = Budget {
+            time: TimeBudget::starting_now(remaining),
+            steps_left: config.step_limit,
+        };
         let mut proven = false;
         let mut lists_found: Vec<(Vec<usize>, Vec<i64>, Vec<i64>)> = Vec::new();
         let mut first = None;

@@ -4,15 +4,16 @@
 //! [`solve`], so the same problem, options and seed give the same schedule
 //! from either.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::format::ScheduleFile;
 use crate::ids::JobId;
 use crate::model::Problem;
 use crate::schedule::Schedule;
+use crate::search::cp::{self, CpConfig, Surrogate};
 use crate::search::evolution::{Evolution, Limits, Progress, SearchProblem, SearchResult, run};
 use crate::search::greedy::earliest_deadline_first;
-use crate::search::objective::Objective;
+use crate::search::objective::{Objective, Scorer};
 
 /// What [`solve`] is asked to do.
 #[derive(Clone, Debug)]
@@ -28,6 +29,9 @@ pub struct SolveConfig {
     pub time_limit: f64,
     /// Seed of the search.
     pub seed: u64,
+    /// Problems with at most this many jobs get a CP start (0: never);
+    /// [`CP_START_JOBS`] by default.
+    pub cp_start_jobs: usize,
 }
 
 impl Default for SolveConfig {
@@ -38,6 +42,7 @@ impl Default for SolveConfig {
             generations: None,
             time_limit: 10.0,
             seed: 0,
+            cp_start_jobs: CP_START_JOBS,
         }
     }
 }
@@ -166,17 +171,132 @@ pub struct Solution {
     pub result: SearchResult,
     /// The best schedule as a file, its pinned jobs listed.
     pub file: ScheduleFile,
+    /// What the CP engine's start contributed, when it ran.
+    pub cp_start: Option<CpStart>,
+}
+
+/// The CP engine's start ([`cp::solve`] on a deterministic surrogate of the
+/// problem, before the evolutionary search): what it found and whether the
+/// search started from it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CpStart {
+    /// The surrogate solved.
+    pub surrogate: Surrogate,
+    /// The surrogate's makespan of the CP's schedule, re-timed (`None`: it
+    /// found no schedule that meets the deadlines in its budget).
+    pub makespan: Option<f64>,
+    /// Whether the CP proved it optimal for the surrogate.
+    pub proven: bool,
+    /// Whether its schedule ranked better than the given start, and so
+    /// became the search's start.
+    pub taken: bool,
+    /// Time spent.
+    pub seconds: f64,
+}
+
+/// Problems up to this many jobs get a CP start by default. The CP engine
+/// proves benchmark-shaped problems of 16 jobs optimal in about 0.1 s and
+/// 20 jobs in about 0.5 s (BENCHMARKS.md, "The CP engine"), where the
+/// evolutionary search alone stalls a few percent above the optimum; beyond
+/// about 20 jobs its proofs time out and a full solve from the greedy start
+/// improves late or not at all, so larger problems are left to the search.
+pub const CP_START_JOBS: usize = 20;
+
+/// Share of the time limit the CP start may take; the search gets the rest.
+const CP_START_SHARE: f64 = 0.5;
+
+/// The CP start's step budget when the search is bounded by generations, so
+/// that the result does not depend on the machine's speed (about a second of
+/// solving on benchmark-shaped problems of 20 jobs).
+const CP_START_STEPS: u64 = 20_000;
+
+/// Runs the CP engine on the problem's deterministic surrogate: durations
+/// at their means for a deterministic problem; for a noisy one padded to
+/// `mean + z sd` with `z` at the problem's risk (the practitioner's
+/// robust schedule), or at their means when nothing padded meets the
+/// deadlines. The result is judged by the objective like any candidate.
+fn cp_start(
+    problem: &Problem,
+    config: &SolveConfig,
+    start: &Start,
+) -> (Option<Schedule>, Option<CpStart>) {
+    let clock = Instant::now();
+    let deterministic = (0..problem.tasks().len()).all(|t| {
+        let task = crate::ids::TaskId::from_index(t);
+        problem
+            .skilled_agents(task)
+            .iter()
+            .all(|&a| problem.skill(a, task).is_some_and(|s| s.sd == 0.0))
+    });
+    let surrogates: &[Surrogate] = if deterministic {
+        &[Surrogate::Mean]
+    } else {
+        &[
+            Surrogate::Padded {
+                z: crate::normal::inverse_sf(problem.risk()),
+            },
+            Surrogate::Mean,
+        ]
+    };
+    let budget = Duration::from_secs_f64(config.time_limit * CP_START_SHARE);
+    let mut found = None;
+    let mut report = None;
+    for &surrogate in surrogates {
+        let cp_config = CpConfig {
+            durations: surrogate,
+            time_limit: budget.saturating_sub(clock.elapsed()),
+            warm_start: Some(start.schedule.clone()),
+            pinned: start.pinned.clone(),
+            step_limit: config.generations.map(|_| CP_START_STEPS),
+        };
+        let outcome = cp::solve(problem, &cp_config).ok();
+        let solution = outcome.as_ref().and_then(|o| o.solution());
+        report = Some(CpStart {
+            surrogate,
+            makespan: solution.map(|s| s.makespan),
+            proven: outcome.as_ref().is_some_and(|o| o.is_optimal()),
+            taken: false,
+            seconds: clock.elapsed().as_secs_f64(),
+        });
+        if let Some(solution) = solution {
+            found = Some(solution.schedule.clone());
+            break;
+        }
+    }
+    let Some(schedule) = found else {
+        return (None, report);
+    };
+    let mut scorer = Scorer::default();
+    let ours = scorer.score(problem, &schedule, &config.objective);
+    let given = scorer.score(problem, &start.schedule, &config.objective);
+    let taken = ours.rank(&given).is_lt();
+    if let Some(r) = report.as_mut() {
+        r.taken = taken;
+        r.seconds = clock.elapsed().as_secs_f64();
+    }
+    (taken.then_some(schedule), report)
 }
 
 /// Runs the evolutionary search from `start` within the limits of `config`,
-/// reporting each generation to `observe`.
+/// reporting each generation to `observe`. Problems of up to
+/// `config.cp_start_jobs` jobs first get a CP start ([`CpStart`]), which
+/// becomes the search's start when it ranks better than `start`.
 pub fn solve(
     problem: &Problem,
     config: &SolveConfig,
-    start: Start,
+    mut start: Start,
     observe: &mut dyn FnMut(&Progress),
 ) -> Result<Solution, SolveError> {
     config.check()?;
+    let clock = Instant::now();
+    let mut cp_report = None;
+    if problem.jobs().len() <= config.cp_start_jobs {
+        let (schedule, report) = cp_start(problem, config, &start);
+        if let Some(schedule) = schedule {
+            start.schedule = schedule;
+        }
+        cp_report = report;
+    }
     let search_problem = SearchProblem {
         problem,
         objective: config.objective,
@@ -184,7 +304,7 @@ pub fn solve(
     };
     let limits = Limits {
         generations: config.generations,
-        time: Some(Duration::from_secs_f64(config.time_limit)),
+        time: Some(Duration::from_secs_f64(config.time_limit).saturating_sub(clock.elapsed())),
     };
     let mut method = Evolution {
         population: config.population,
@@ -205,7 +325,11 @@ pub fn solve(
         .iter()
         .map(|&j| problem.job(j).name.clone())
         .collect();
-    Ok(Solution { result, file })
+    Ok(Solution {
+        result,
+        file,
+        cp_start: cp_report,
+    })
 }
 
 #[cfg(test)]
