@@ -271,6 +271,37 @@ pub struct SearchExperimentArgs {
     /// Base seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Also compare with a peer solver on the same problems and time limits (run only when
+    /// asked: it needs Python).
+    #[arg(long, value_enum)]
+    pub peer: Option<PeerArg>,
+    /// Multiplies the peer comparison's time limits: the search 1 s against the proof of the
+    /// optimum (up to 60 s), 5 s against 20 s at 20 tasks, 10 s against 10 s at 40 tasks, and
+    /// 5 s against 5 s on noisy problems.
+    #[arg(long, default_value_t = 1.0)]
+    pub peer_time_scale: f64,
+    /// Problems per size in the peer comparison (default: --problems).
+    #[arg(long)]
+    pub peer_problems: Option<usize>,
+    /// CP-SAT's workers, and the search's threads, in the peer comparison (1: a per-core
+    /// comparison).
+    #[arg(long, default_value_t = 1)]
+    pub peer_workers: usize,
+    /// The Python interpreter that runs the peer (it must have `ortools`); default
+    /// `$PROFICIO_PYTHON`, else `target/cp-sat-venv/bin/python`, created on first use with
+    /// `python3 -m venv` and ortools from PyPI.
+    #[arg(long)]
+    pub python: Option<std::path::PathBuf>,
+    /// Only the peer comparison: skip the shapes, MILP and padded tables.
+    #[arg(long)]
+    pub peer_only: bool,
+}
+
+/// A peer solver of `experiment search --peer`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PeerArg {
+    /// Google OR-Tools' CP-SAT, from PyPI (`scripts/cp_sat_peer.py`).
+    CpSat,
 }
 
 /// Arguments of `experiment study`.

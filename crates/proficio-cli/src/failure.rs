@@ -26,6 +26,13 @@ pub enum Failure {
     Usage(String),
     /// Writing the output failed.
     Output(std::io::Error),
+    /// An outside program the command needs could not run or failed.
+    External {
+        /// The command line, as a user would type it.
+        command: String,
+        /// What went wrong: the program's standard error, or why it did not start.
+        detail: String,
+    },
     /// Several inputs were invalid (already reported one by one).
     Reported {
         /// How many.
@@ -40,6 +47,7 @@ impl Failure {
             Failure::Input { .. }
             | Failure::Unreadable { .. }
             | Failure::Usage(_)
+            | Failure::External { .. }
             | Failure::Reported { .. } => 2,
             Failure::Output(_) => 1,
         }
@@ -60,6 +68,9 @@ impl fmt::Display for Failure {
             }
             Failure::Usage(message) => f.write_str(message),
             Failure::Output(error) => write!(f, "cannot write output: {error}"),
+            Failure::External { command, detail } => {
+                write!(f, "`{command}` failed: {}", detail.trim_end())
+            }
             Failure::Reported { count } => {
                 write!(
                     f,

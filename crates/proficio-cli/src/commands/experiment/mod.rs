@@ -2,6 +2,7 @@
 
 pub mod bound;
 pub mod learning;
+pub mod peer;
 pub mod search;
 pub mod study;
 

@@ -5,14 +5,17 @@ use std::fmt::Write as _;
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressStyle};
+use proficio::format::ProblemFile;
 use proficio::generate::{GeneratorConfig, generate};
-use proficio::search::evolution::{Evolution, Limits, SearchProblem, run as search};
+use proficio::search::evolution::SearchResult;
 use proficio::search::greedy::earliest_deadline_first;
 use proficio::search::objective::{Objective, Scorer};
+use proficio::search::solve::{SolveConfig, solve, start_from};
 use proficio::{Plan, Problem};
 
+use super::peer::{self, Peer};
 use super::{mean, percentile, prepare_out, write_file};
-use crate::args::SearchExperimentArgs;
+use crate::args::{PeerArg, SearchExperimentArgs};
 use crate::failure::Failure;
 use crate::plot::{Series, line_chart};
 
@@ -38,7 +41,28 @@ struct Run {
     mc_quantile: f64,
 }
 
-fn one(args: &SearchExperimentArgs, jobs: usize, agents: usize, index: usize) -> Run {
+/// The search as `proficio solve` runs it (lambda 0, the bound's quantile as
+/// the makespan term, from the earliest-deadline-first schedule), so that what
+/// improves `solve` shows in the experiment.
+fn search(problem: &Problem, time_limit: f64, seed: u64) -> Result<SearchResult, Failure> {
+    let config = SolveConfig {
+        time_limit,
+        seed,
+        ..SolveConfig::default()
+    };
+    let usage = |e: proficio::search::solve::SolveError| Failure::Usage(e.to_string());
+    let start = start_from(problem, None, &[]).map_err(usage)?;
+    Ok(solve(problem, &config, start, &mut |_| {})
+        .map_err(usage)?
+        .result)
+}
+
+fn one(
+    args: &SearchExperimentArgs,
+    jobs: usize,
+    agents: usize,
+    index: usize,
+) -> Result<Run, Failure> {
     let seed = args.seed * 7_919 + (jobs as u64) * 101 + index as u64;
     let config = GeneratorConfig {
         jobs,
@@ -48,25 +72,9 @@ fn one(args: &SearchExperimentArgs, jobs: usize, agents: usize, index: usize) ->
     let problem = Problem::from_file(generate(&config, seed).expect("valid configuration"))
         .expect("generated problems are valid");
     let start = earliest_deadline_first(&problem);
-    let objective = Objective::default();
-    let start_score = Scorer::default().score(&problem, &start, &objective);
-    let sp = SearchProblem {
-        problem: &problem,
-        objective,
-        pinned: Vec::new(),
-    };
+    let start_score = Scorer::default().score(&problem, &start, &Objective::default());
     let limit = Duration::from_secs_f64(args.time_limit);
-    let result = search(
-        &mut Evolution::default(),
-        &sp,
-        start,
-        seed,
-        Limits {
-            generations: None,
-            time: Some(limit),
-        },
-        &mut |_| {},
-    );
+    let result = search(&problem, args.time_limit, seed)?;
     let curve = CHECKPOINTS
         .iter()
         .map(|&f| {
@@ -94,7 +102,7 @@ fn one(args: &SearchExperimentArgs, jobs: usize, agents: usize, index: usize) ->
             seed,
         },
     );
-    Run {
+    Ok(Run {
         jobs,
         agents,
         seed,
@@ -107,7 +115,7 @@ fn one(args: &SearchExperimentArgs, jobs: usize, agents: usize, index: usize) ->
         seconds: result.elapsed.as_secs_f64(),
         curve,
         mc_quantile: mc.makespan.quantile,
-    }
+    })
 }
 
 /// Task counts of the benchmark-shaped deterministic problems.
@@ -140,22 +148,31 @@ struct PaddedRun {
     padded_robust: Option<bool>,
 }
 
-/// A benchmark-shaped problem made noisy (sd 15% of each duration, durations
-/// clamped at 0); the practitioner's schedule is the exact
-/// optimum of the same problem with every duration padded to
-/// `mean + z sd` (rounded up), `z` the normal quantile at `1 - risk`; both schedules are
-/// judged by Monte Carlo on the noisy problem.
-fn padded_one(args: &SearchExperimentArgs, tasks: usize, index: usize) -> PaddedRun {
-    use proficio::benchmarks::hri_benchmark;
-    use proficio::search::exact::milp;
-    let seed = args.seed * 15_485_863 + (tasks as u64) * 17 + index as u64;
-    let mut noisy = hri_benchmark(tasks, seed);
+/// A benchmark-shaped problem made noisy: sd 15% of each duration, durations
+/// clamped at 0.
+pub(super) fn noisy_benchmark(tasks: usize, seed: u64) -> ProblemFile {
+    let mut noisy = proficio::benchmarks::hri_benchmark(tasks, seed);
     for skill in &mut noisy.skills {
         skill.sd = 0.15 * skill.c;
     }
     for job in &mut noisy.jobs {
         job.min = Some(0.0);
     }
+    noisy
+}
+
+/// A noisy benchmark-shaped problem ([`noisy_benchmark`]); the practitioner's
+/// schedule is the exact optimum of the same problem with every duration
+/// padded to `mean + z sd` (rounded up), `z` the normal quantile at
+/// `1 - risk`; both schedules are judged by Monte Carlo on the noisy problem.
+fn padded_one(
+    args: &SearchExperimentArgs,
+    tasks: usize,
+    index: usize,
+) -> Result<PaddedRun, Failure> {
+    use proficio::search::exact::milp;
+    let seed = args.seed * 15_485_863 + (tasks as u64) * 17 + index as u64;
+    let noisy = noisy_benchmark(tasks, seed);
     let z = proficio::normal::inverse_sf(noisy.risk);
     let mut padded = noisy.clone();
     // Rounded up to whole seconds, like the benchmark's own durations: the
@@ -178,22 +195,7 @@ fn padded_one(args: &SearchExperimentArgs, tasks: usize, index: usize) -> Padded
         );
         (e.makespan.quantile, e.p_all_met.unwrap_or(1.0))
     };
-    let sp = SearchProblem {
-        problem: &noisy,
-        objective: Objective::default(),
-        pinned: Vec::new(),
-    };
-    let found = search(
-        &mut Evolution::default(),
-        &sp,
-        earliest_deadline_first(&noisy),
-        seed,
-        Limits {
-            generations: None,
-            time: Some(Duration::from_secs_f64(args.time_limit)),
-        },
-        &mut |_| {},
-    );
+    let found = search(&noisy, args.time_limit, seed)?;
     let (search_q, search_all_met) = judge(&found.best.schedule);
     let exact = milp(&padded, Duration::from_secs_f64(10.0 * args.time_limit)).ok();
     let padded_schedule = exact
@@ -206,7 +208,7 @@ fn padded_one(args: &SearchExperimentArgs, tasks: usize, index: usize) -> Padded
             .score(&noisy, s, &Objective::default())
             .robust
     });
-    PaddedRun {
+    Ok(PaddedRun {
         tasks,
         search_q,
         search_all_met,
@@ -214,31 +216,16 @@ fn padded_one(args: &SearchExperimentArgs, tasks: usize, index: usize) -> Padded
         padded_all_met: padded_result.map(|r| r.1),
         search_robust: found.best.score.robust,
         padded_robust,
-    }
+    })
 }
 
-fn exact_one(args: &SearchExperimentArgs, tasks: usize, index: usize) -> ExactRun {
+fn exact_one(args: &SearchExperimentArgs, tasks: usize, index: usize) -> Result<ExactRun, Failure> {
     use proficio::benchmarks::hri_benchmark;
     use proficio::search::exact::milp;
     let seed = args.seed * 104_729 + (tasks as u64) * 131 + index as u64;
     let problem = Problem::from_file(hri_benchmark(tasks, seed)).expect("benchmarks are valid");
-    let sp = SearchProblem {
-        problem: &problem,
-        objective: Objective::default(),
-        pinned: Vec::new(),
-    };
     let limit = Duration::from_secs_f64(args.time_limit);
-    let found = search(
-        &mut Evolution::default(),
-        &sp,
-        earliest_deadline_first(&problem),
-        seed,
-        Limits {
-            generations: None,
-            time: Some(limit),
-        },
-        &mut |_| {},
-    );
+    let found = search(&problem, args.time_limit, seed)?;
     let makespan = Plan::new(&problem, &found.best.schedule)
         .expected_timing()
         .makespan;
@@ -248,7 +235,7 @@ fn exact_one(args: &SearchExperimentArgs, tasks: usize, index: usize) -> ExactRu
     let clock = std::time::Instant::now();
     let outcome = milp(&problem, exact_limit).ok();
     let exact_seconds = clock.elapsed().as_secs_f64();
-    ExactRun {
+    Ok(ExactRun {
         tasks,
         seed,
         search: if found.best.score.robust {
@@ -263,7 +250,7 @@ fn exact_one(args: &SearchExperimentArgs, tasks: usize, index: usize) -> ExactRu
             .map(|s| s.makespan),
         exact_optimal: outcome.as_ref().is_some_and(|o| o.is_optimal()),
         exact_seconds,
-    }
+    })
 }
 
 /// Runs the experiment and writes the report.
@@ -273,47 +260,142 @@ pub fn run(args: &SearchExperimentArgs) -> Result<(), Failure> {
             "--problems must be at least 1 and --time-limit positive".into(),
         ));
     }
+    if args.peer_problems == Some(0)
+        || !(args.peer_time_scale.is_finite() && args.peer_time_scale > 0.0)
+    {
+        return Err(Failure::Usage(
+            "--peer-problems must be at least 1 and --peer-time-scale positive".into(),
+        ));
+    }
+    if args.peer_only && args.peer.is_none() {
+        return Err(Failure::Usage("--peer-only needs --peer".into()));
+    }
     prepare_out(&args.out)?;
-    let bar = ProgressBar::new((SHAPES.len() * args.problems) as u64).with_style(
+    // The peer is checked before any table runs, so that a missing Python
+    // fails at once rather than after minutes of search.
+    let peer = match args.peer {
+        Some(PeerArg::CpSat) => Some(Peer::prepare(args)?),
+        None => None,
+    };
+    let own = if args.peer_only {
+        0
+    } else {
+        (SHAPES.len() + BENCHMARK_TASKS.len() + PADDED_TASKS.len()) * args.problems
+    };
+    let peers = if peer.is_some() { peer::count(args) } else { 0 };
+    let bar = ProgressBar::new((own + peers) as u64).with_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} searches ({msg})")
             .expect("a valid template")
             .progress_chars("=> "),
     );
-    bar.set_length(
-        ((SHAPES.len() + BENCHMARK_TASKS.len() + PADDED_TASKS.len()) * args.problems) as u64,
-    );
     let mut runs = Vec::new();
-    for &(jobs, agents) in &SHAPES {
-        for i in 0..args.problems {
-            bar.set_message(format!("{jobs} jobs, {agents} agents"));
-            runs.push(one(args, jobs, agents, i));
-            bar.inc(1);
-        }
-    }
     let mut exact_runs = Vec::new();
-    for &tasks in &BENCHMARK_TASKS {
-        for i in 0..args.problems {
-            bar.set_message(format!("benchmark-shaped, {tasks} tasks, exact solver"));
-            exact_runs.push(exact_one(args, tasks, i));
-            bar.inc(1);
-        }
-    }
     let mut padded_runs = Vec::new();
-    for &tasks in &PADDED_TASKS {
-        for i in 0..args.problems {
-            bar.set_message(format!(
-                "noisy benchmark-shaped, {tasks} tasks, padded exact"
-            ));
-            padded_runs.push(padded_one(args, tasks, i));
-            bar.inc(1);
+    if !args.peer_only {
+        for &(jobs, agents) in &SHAPES {
+            for i in 0..args.problems {
+                bar.set_message(format!("{jobs} jobs, {agents} agents"));
+                runs.push(one(args, jobs, agents, i)?);
+                bar.inc(1);
+            }
+        }
+        for &tasks in &BENCHMARK_TASKS {
+            for i in 0..args.problems {
+                bar.set_message(format!("benchmark-shaped, {tasks} tasks, exact solver"));
+                exact_runs.push(exact_one(args, tasks, i)?);
+                bar.inc(1);
+            }
+        }
+        for &tasks in &PADDED_TASKS {
+            for i in 0..args.problems {
+                bar.set_message(format!(
+                    "noisy benchmark-shaped, {tasks} tasks, padded exact"
+                ));
+                padded_runs.push(padded_one(args, tasks, i)?);
+                bar.inc(1);
+            }
         }
     }
+    let comparison = match &peer {
+        Some(peer) => Some(peer::run(peer, args, &bar)?),
+        None => None,
+    };
     bar.finish_and_clear();
 
+    let mut report = String::new();
+    let _ = writeln!(report, "# The search compared\n");
+    let _ = writeln!(
+        report,
+        "Command: `proficio experiment search --out {} --problems {} --time-limit {} --seed {}{}`\n",
+        args.out.display(),
+        args.problems,
+        args.time_limit,
+        args.seed,
+        peer_flags(args)
+    );
+    if !args.peer_only {
+        own_tables(args, &runs, &exact_runs, &padded_runs, &mut report)?;
+    }
+    let mut written = vec!["results.csv", "exact.csv", "anytime.svg"];
+    if args.peer_only {
+        written.clear();
+    }
+    if let Some(comparison) = &comparison {
+        // The 1,000 × 20 shape of the shapes table is the scale target's measure.
+        let large: Vec<&Run> = runs.iter().filter(|r| r.jobs == 1000).collect();
+        let shapes_1000 = (!large.is_empty()).then(|| {
+            (
+                large.iter().filter(|r| r.robust).count(),
+                large.len(),
+                args.time_limit,
+            )
+        });
+        comparison.report(&mut report, shapes_1000);
+        write_file(&args.out, "peer.csv", &comparison.csv())?;
+        written.push("peer.csv");
+    }
+    write_file(&args.out, "report.md", &report)?;
+    eprintln!(
+        "proficio: wrote {}{}",
+        args.out.join("report.md").display(),
+        if written.is_empty() {
+            String::new()
+        } else {
+            format!(" (and {})", written.join(", "))
+        }
+    );
+    Ok(())
+}
+
+/// The flags of the peer comparison, as the report's command line shows them.
+fn peer_flags(args: &SearchExperimentArgs) -> String {
+    let Some(PeerArg::CpSat) = args.peer else {
+        return String::new();
+    };
+    let mut flags = format!(" --peer cp-sat --peer-time-scale {}", args.peer_time_scale);
+    if let Some(n) = args.peer_problems {
+        let _ = write!(flags, " --peer-problems {n}");
+    }
+    let _ = write!(flags, " --peer-workers {}", args.peer_workers);
+    if args.peer_only {
+        flags.push_str(" --peer-only");
+    }
+    flags
+}
+
+/// The shapes table, the MILP comparison and the padded comparison, with
+/// their CSV files and the anytime plot.
+fn own_tables(
+    args: &SearchExperimentArgs,
+    runs: &[Run],
+    exact_runs: &[ExactRun],
+    padded_runs: &[PaddedRun],
+    report: &mut String,
+) -> Result<(), Failure> {
     let mut csv = String::from(
         "jobs,agents,seed,start_z,final_z,improvement,robust,first_robust_s,evaluations,seconds,evaluations_per_second,mc_quantile95\n",
     );
-    for r in &runs {
+    for r in runs {
         let _ = writeln!(
             csv,
             "{},{},{},{:.3},{:.3},{:.6},{},{},{},{:.3},{:.0},{:.3}",
@@ -333,16 +415,6 @@ pub fn run(args: &SearchExperimentArgs) -> Result<(), Failure> {
     }
     write_file(&args.out, "results.csv", &csv)?;
 
-    let mut report = String::new();
-    let _ = writeln!(report, "# The search compared\n");
-    let _ = writeln!(
-        report,
-        "Command: `proficio experiment search --out {} --problems {} --time-limit {} --seed {}`\n",
-        args.out.display(),
-        args.problems,
-        args.time_limit,
-        args.seed
-    );
     let _ = writeln!(
         report,
         "{} generated problems per shape (`proficio generate`), lambda = 0, the makespan term the \
@@ -421,7 +493,7 @@ pub fn run(args: &SearchExperimentArgs) -> Result<(), Failure> {
     let mut csv_exact = String::from(
         "tasks,seed,search_makespan,search_seconds,exact_makespan,exact_optimal,exact_seconds\n",
     );
-    for r in &exact_runs {
+    for r in exact_runs {
         let _ = writeln!(
             csv_exact,
             "{},{},{:.3},{:.3},{},{},{:.3}",
@@ -509,10 +581,5 @@ pub fn run(args: &SearchExperimentArgs) -> Result<(), Failure> {
             c = compared.len(),
         );
     }
-    write_file(&args.out, "report.md", &report)?;
-    eprintln!(
-        "proficio: wrote {} (and results.csv, exact.csv, anytime.svg)",
-        args.out.join("report.md").display()
-    );
     Ok(())
 }
