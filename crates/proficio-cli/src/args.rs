@@ -258,6 +258,12 @@ pub struct SolveArgs {
     /// 0 turns it off.
     #[arg(long, default_value_t = proficio::search::solve::CP_START_JOBS)]
     pub cp_start_jobs: usize,
+    /// Deterministic problems (no spread in any duration) with at most this
+    /// many jobs also get the CP engine's large-neighbourhood repair inside
+    /// the search: now and then a dozen jobs of the best schedule are freed
+    /// and re-optimised exactly. 0 turns it off.
+    #[arg(long, default_value_t = proficio::search::solve::CP_REPAIR_JOBS)]
+    pub cp_repair_jobs: usize,
     /// No progress line on stderr.
     #[arg(long)]
     pub quiet: bool,

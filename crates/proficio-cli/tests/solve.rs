@@ -69,9 +69,48 @@ fn solve_prints_a_valid_schedule_and_a_summary() {
         "95% quantile",
         "robust",
         "build-robot#1 by 900",
+        // The cell is small enough for the CP start, on padded durations.
+        "CP start (durations padded to mean + 1.645 sd)",
     ] {
         assert!(summary.contains(needle), "missing {needle} in\n{summary}");
     }
+}
+
+#[test]
+fn a_20000_job_problem_gets_a_schedule_within_a_short_time_limit() {
+    let dir = TempDir::new().unwrap();
+    let generated = run(
+        dir.path(),
+        &[
+            "generate", "--jobs", "20000", "--agents", "20", "--seed", "2",
+        ],
+        None,
+    );
+    check(&generated, 0);
+    let problem = dir.path().join("p.json");
+    std::fs::write(&problem, &generated.stdout).unwrap();
+    let problem = problem.to_str().unwrap();
+    let output = run(
+        dir.path(),
+        &["solve", problem, "--time-limit", "1", "--quiet"],
+        None,
+    );
+    check(&output, 0);
+    assert!(
+        text(&output.stderr).contains("stopped by the time limit"),
+        "{}",
+        text(&output.stderr)
+    );
+    let schedule = dir.path().join("s.json");
+    std::fs::write(&schedule, &output.stdout).unwrap();
+    check(
+        &run(
+            dir.path(),
+            &["validate", problem, schedule.to_str().unwrap()],
+            None,
+        ),
+        0,
+    );
 }
 
 #[test]

@@ -407,7 +407,7 @@ fn montecarlo_makespans(
 /// Searches for a schedule as `proficio solve` does (same options, same
 /// result for the same seed and generations).
 #[pyfunction]
-#[pyo3(signature = (problem, lambda_ = 0.0, time_limit = 10.0, generations = None, seed = 0, start = None, pin = Vec::new(), population = 24, makespan = "bound", risk_allocation = "uniform"))]
+#[pyo3(signature = (problem, lambda_ = 0.0, time_limit = 10.0, generations = None, seed = 0, start = None, pin = Vec::new(), population = 24, makespan = "bound", risk_allocation = "uniform", cp_start_jobs = proficio::search::solve::CP_START_JOBS, cp_repair_jobs = proficio::search::solve::CP_REPAIR_JOBS))]
 fn solve(
     py: Python<'_>,
     problem: &Problem,
@@ -420,6 +420,8 @@ fn solve(
     population: usize,
     makespan: &str,
     risk_allocation: &str,
+    cp_start_jobs: usize,
+    cp_repair_jobs: usize,
 ) -> PyResult<Schedule> {
     let makespan = match makespan {
         "bound" => MakespanMode::Bound,
@@ -441,7 +443,8 @@ fn solve(
         generations,
         time_limit,
         seed,
-        ..SolveConfig::default()
+        cp_start_jobs,
+        cp_repair_jobs,
     };
     let solve_error = |e: proficio::search::solve::SolveError| input_error(e.to_string());
     config.check().map_err(solve_error)?;

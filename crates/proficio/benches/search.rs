@@ -8,6 +8,7 @@ use proficio::evaluators::bound::BoundConfig;
 use proficio::generate::{GeneratorConfig, generate};
 use proficio::search::greedy::earliest_deadline_first;
 use proficio::search::objective::{Objective, Scorer};
+use proficio::search::screen::NominalScreen;
 use proficio::{Plan, Problem, Schedule};
 
 fn problem(jobs: usize, agents: usize) -> Problem {
@@ -29,6 +30,20 @@ fn bench_candidate(c: &mut Criterion) {
         b.iter(|| {
             let s = Schedule::new(&problem, black_box(lists.clone())).expect("valid");
             black_box(Plan::new(&problem, &s))
+        })
+    });
+    // What the search pays for most children: the screen on the lists alone.
+    let mut screen = NominalScreen::default();
+    group.bench_function("screen", |b| {
+        b.iter(|| black_box(screen.nominal(&problem, black_box(&lists))))
+    });
+    // And for those that pass it: the schedule, and the plan in reused buffers.
+    let mut plan = Plan::default();
+    group.bench_function("validate+plan rebuilt", |b| {
+        b.iter(|| {
+            let s = Schedule::new(&problem, black_box(lists.clone())).expect("valid");
+            plan.rebuild(&problem, &s);
+            black_box(plan.len())
         })
     });
     for (name, refine) in [("score (screening pass)", false), ("score (refined)", true)] {

@@ -207,6 +207,31 @@ fn exhaustive_and_milp_agree_on_tiny_random_problems() {
 }
 
 #[test]
+fn the_cp_engine_finds_the_exhaustive_optimum_of_tiny_random_problems() {
+    use proficio::search::cp::{self, CpConfig, CpOutcome};
+    let config = CpConfig {
+        time_limit: Duration::from_secs(10),
+        ..CpConfig::default()
+    };
+    let (mut feasible, mut infeasible) = (0, 0);
+    for seed in 0..40 {
+        let problem = tiny_problem(seed);
+        let expected = enumerate(&problem);
+        match (expected, cp::solve(&problem, &config).unwrap()) {
+            (Some(e), CpOutcome::Optimal(s)) => {
+                assert_eq!(s.makespan, e.makespan, "seed {seed}");
+                check_reevaluates(&problem, &s);
+                feasible += 1;
+            }
+            (None, CpOutcome::Infeasible) => infeasible += 1,
+            (e, o) => panic!("seed {seed}: exhaustive {e:?}, CP {o:?}"),
+        }
+    }
+    // Both kinds of answer were exercised.
+    assert!(feasible > 12 && infeasible > 2, "{feasible} / {infeasible}");
+}
+
+#[test]
 fn exhaustive_and_milp_agree_on_small_benchmark_shaped_problems() {
     for tasks in [4, 5, 6, 7] {
         for seed in 0..4 {

@@ -59,6 +59,7 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         time_limit: args.time_limit,
         seed: args.seed,
         cp_start_jobs: args.cp_start_jobs,
+        cp_repair_jobs: args.cp_repair_jobs,
     };
     config.check().map_err(|e| Failure::Usage(e.to_string()))?;
     let mut files = vec![args.problem.as_str()];

@@ -125,6 +125,8 @@ def solve(
     population: int = 24,
     makespan: str = "bound",
     risk_allocation: str = "uniform",
+    cp_start_jobs: int = 20,
+    cp_repair_jobs: int = 60,
 ) -> Schedule: ...
 def update(
     problem: Problem,

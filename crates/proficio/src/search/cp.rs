@@ -151,7 +151,7 @@ use crate::ids::{AgentId, JobId};
 use crate::model::{Deadline, Problem};
 use crate::normal::{clamped_mean, clamped_moments};
 use crate::schedule::Schedule;
-use crate::search::exact::ExactSolution;
+use crate::search::exact::{ExactSolution, PrecedenceGraph};
 use crate::search::greedy::earliest_deadline_first;
 use crate::timing::Plan;
 
@@ -519,41 +519,16 @@ impl Data {
                 real[j * m + a] = Some(d);
             }
         }
-        let mut preds_real: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-        let mut succs: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for p in problem.precedences() {
-            let (b, a) = (p.before.index(), p.after.index());
-            if !p.wait.is_finite() {
-                return Err(CpError::Unrepresentable(format!("wait {}", p.wait)));
-            }
-            match preds_real[a].iter_mut().find(|(q, _)| *q == b) {
-                Some(existing) => existing.1 = existing.1.max(p.wait),
-                None => {
-                    preds_real[a].push((b, p.wait));
-                    succs[b].push(a as u32);
-                }
-            }
+        if let Some(p) = problem.precedences().iter().find(|p| !p.wait.is_finite()) {
+            return Err(CpError::Unrepresentable(format!("wait {}", p.wait)));
         }
-        let topo: Vec<usize> = crate::graph::topological_order(&succs)
-            .map_err(|_| CpError::Unrepresentable("precedence cycle".into()))?
-            .into_iter()
-            .map(|j| j as usize)
-            .collect();
-        let mut rank = vec![0; n];
-        for (r, &j) in topo.iter().enumerate() {
-            rank[j] = r;
-        }
-        let mut reach = vec![false; n * n];
-        for &j in &topo {
-            for &(p, _) in &preds_real[j] {
-                reach[p * n + j] = true;
-                for i in 0..n {
-                    if reach[i * n + p] {
-                        reach[i * n + j] = true;
-                    }
-                }
-            }
-        }
+        let PrecedenceGraph {
+            preds: preds_real,
+            topo,
+            rank,
+            reach,
+        } = PrecedenceGraph::of(problem)
+            .ok_or_else(|| CpError::Unrepresentable("precedence cycle".into()))?;
         let whole = |v: f64| v.fract() == 0.0;
         let slowest: f64 = (0..n)
             .map(|j| (0..m).filter_map(|a| real[j * m + a]).fold(0.0, f64::max))
@@ -1394,123 +1369,6 @@ mod tests {
     fn meets_deadlines(problem: &Problem, schedule: &Schedule) -> bool {
         let timing = Plan::new(problem, schedule).expected_timing();
         timing.deadline_slack.iter().all(|&s| s >= 0.0)
-    }
-
-    fn skill(agent: &str, task: &str, c: f64) -> SkillEntry {
-        SkillEntry {
-            agent: agent.into(),
-            task: task.into(),
-            c,
-            k: 0.0,
-            beta: 0.0,
-            sd: 0.0,
-            practice: 0,
-            extra: Default::default(),
-        }
-    }
-
-    /// A random deterministic problem of 2 to 7 jobs and 2 or 3 agents with
-    /// precedences, waits, absolute and relative deadlines (some unmeetable),
-    /// clamps and missing skills (the recipe of the exact solvers' tests).
-    fn tiny_problem(seed: u64) -> Problem {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let n_agents = rng.random_range(2..=3usize);
-        let n_jobs = rng.random_range(2..=7usize);
-        let agents = (0..n_agents)
-            .map(|a| AgentEntry {
-                id: format!("a{a}"),
-                kind: if a == 0 {
-                    AgentKind::Robot
-                } else {
-                    AgentKind::Human
-                },
-            })
-            .collect();
-        let (mut skills, mut jobs) = (Vec::new(), Vec::new());
-        for j in 0..n_jobs {
-            let task = format!("t{j}");
-            let always = rng.random_range(0..n_agents);
-            for a in 0..n_agents {
-                if a == always || rng.random_bool(0.7) {
-                    let c = f64::from(rng.random_range(1u32..=20));
-                    skills.push(skill(&format!("a{a}"), &task, c));
-                }
-            }
-            let clamp = rng.random_bool(0.2);
-            jobs.push(JobEntry {
-                id: format!("j{j}"),
-                task,
-                min: clamp.then_some(5.0),
-                max: clamp.then_some(15.0),
-            });
-        }
-        let mut precedence = Vec::new();
-        for after in 1..n_jobs {
-            for before in 0..after {
-                if rng.random_bool(0.2) {
-                    let wait = if rng.random_bool(0.5) {
-                        f64::from(rng.random_range(1u32..=10))
-                    } else {
-                        0.0
-                    };
-                    precedence.push(PrecedenceEntry {
-                        before: format!("j{before}"),
-                        after: format!("j{after}"),
-                        wait,
-                    });
-                }
-            }
-        }
-        let mut deadlines = Vec::new();
-        for j in 0..n_jobs {
-            if rng.random_bool(0.25) {
-                deadlines.push(DeadlineEntry {
-                    job: Some(format!("j{j}")),
-                    by: Some(f64::from(rng.random_range(5u32..=60))),
-                    ..DeadlineEntry::default()
-                });
-            }
-        }
-        if rng.random_bool(0.3) {
-            let (from, to) = (rng.random_range(0..n_jobs), rng.random_range(0..n_jobs));
-            deadlines.push(DeadlineEntry {
-                from: Some(format!("j{from}")),
-                to: Some(format!("j{to}")),
-                within: Some(f64::from(rng.random_range(10u32..=50))),
-                ..DeadlineEntry::default()
-            });
-        }
-        Problem::from_file(ProblemFile {
-            version: FORMAT_VERSION,
-            risk: 0.05,
-            agents,
-            skills,
-            jobs,
-            precedence,
-            deadlines,
-        })
-        .unwrap()
-    }
-
-    #[test]
-    fn the_optimum_of_tiny_problems_is_the_exhaustive_one() {
-        let (mut feasible, mut infeasible) = (0, 0);
-        for seed in 0..40 {
-            let problem = tiny_problem(seed);
-            let expected = exact::exhaustive(&problem, ExhaustiveLimits::default()).unwrap();
-            let outcome = solve(&problem, &config()).unwrap();
-            match (expected, outcome) {
-                (Some(e), CpOutcome::Optimal(s)) => {
-                    assert_eq!(s.makespan, e.makespan, "seed {seed}");
-                    assert!(meets_deadlines(&problem, &s.schedule), "seed {seed}");
-                    feasible += 1;
-                }
-                (None, CpOutcome::Infeasible) => infeasible += 1,
-                (e, o) => panic!("seed {seed}: exhaustive {e:?}, CP {o:?}"),
-            }
-        }
-        // Both kinds of answer were exercised.
-        assert!(feasible > 12 && infeasible > 2, "{feasible} / {infeasible}");
     }
 
     /// The relative-deadline problem of the exact solvers' tests: with free

@@ -40,6 +40,7 @@ use rayon::prelude::*;
 use crate::ids::{AgentId, JobId};
 use crate::model::Problem;
 use crate::schedule::Schedule;
+use crate::search::cp::{self, CpConfig, Surrogate};
 use crate::search::objective::{MakespanMode, Objective, Score, Scorer, diversity_of_lists};
 use crate::search::screen::NominalScreen;
 
@@ -145,6 +146,35 @@ pub struct Evolution {
     /// checked before each score, not only between generations. Set by
     /// [`run`]; without a time limit it is `None` and nothing is skipped.
     pub deadline: Option<Instant>,
+    /// Large-neighbourhood repair of the best schedule by the CP engine
+    /// (`None`: mutations only).
+    pub repair: Option<Repair>,
+}
+
+/// Large-neighbourhood search inside the evolution: every `every`
+/// generations, the CP engine frees `size` jobs of the best schedule (a
+/// window of its start times, or one or two agents' lists:
+/// [`cp::neighbourhood`]), keeps every other job's agent and order, and
+/// re-optimises the freed part exactly on a deterministic surrogate
+/// ([`cp::repair`]). The repaired schedule joins the generation's children
+/// and is judged by the bound like them, so a surrogate's gain that the
+/// bound does not confirm is simply not kept. Mutations move one to three
+/// jobs at a time; the repair rearranges a dozen at once, which is what
+/// leaves the local optima where the mutations stall.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Repair {
+    /// Generations between repairs (0 or 1: every generation).
+    pub every: usize,
+
+    /// Jobs freed per repair.
+    pub size: usize,
+    /// The solver's step limit per repair ([`CpConfig::step_limit`]), which
+    /// keeps a search bounded by generations reproducible.
+    pub steps: u64,
+    /// Wall-clock limit per repair, seconds.
+    pub seconds: f64,
+    /// The surrogate the freed part is optimised on.
+    pub surrogate: Surrogate,
 }
 
 impl Default for Evolution {
@@ -154,6 +184,7 @@ impl Default for Evolution {
             offspring: 48,
             tournament: 3,
             deadline: None,
+            repair: None,
         }
     }
 }
@@ -754,6 +785,36 @@ fn sort_population(population: &mut [Candidate]) {
     population.sort_by(|a, b| a.score.rank(&b.score));
 }
 
+impl Evolution {
+    /// One large-neighbourhood repair of `best` ([`Repair`]), within the
+    /// search's deadline.
+    fn repaired(
+        &self,
+        problem: &SearchProblem<'_>,
+        best: &Candidate,
+        repair: &Repair,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Vec<Vec<JobId>>> {
+        let mut time = Duration::from_secs_f64(repair.seconds);
+        if let Some(deadline) = self.deadline {
+            time = time.min(deadline.saturating_duration_since(Instant::now()));
+        }
+        if time.is_zero() {
+            return None;
+        }
+        let free = cp::neighbourhood(problem.problem, &best.schedule, repair.size, rng);
+        let config = CpConfig {
+            durations: repair.surrogate,
+            time_limit: time,
+            warm_start: None,
+            pinned: problem.pinned.clone(),
+            step_limit: Some(repair.steps),
+        };
+        cp::repair(problem.problem, &best.schedule, &free, &config)
+            .map(|(schedule, _)| schedule.lists().to_vec())
+    }
+}
+
 impl SearchMethod for Evolution {
     fn set_deadline(&mut self, deadline: Option<Instant>) {
         self.deadline = deadline;
@@ -835,6 +896,11 @@ impl SearchMethod for Evolution {
                     children.push(lists);
                 }
             }
+        }
+        if let Some(repair) = self.repair
+            && state.generation.is_multiple_of(repair.every.max(1))
+        {
+            children.extend(self.repaired(problem, state.best(), &repair, &mut rng));
         }
         // Screen only once the population is full of robust schedules: then a
         // child must beat the worst of them to enter.

@@ -274,6 +274,64 @@ struct Instance {
     tail: Vec<f64>,
 }
 
+/// The precedences as the exact solvers read them: each job's distinct
+/// predecessors with the largest wait, a topological order and each job's
+/// rank in it, and the transitive ancestry (`reach[i * n + j]`: `i` must
+/// finish before `j` starts), `n^2` booleans for the small problems these
+/// solvers take.
+pub(crate) struct PrecedenceGraph {
+    pub(crate) preds: Vec<Vec<(usize, f64)>>,
+    pub(crate) topo: Vec<usize>,
+    pub(crate) rank: Vec<usize>,
+    pub(crate) reach: Vec<bool>,
+}
+
+impl PrecedenceGraph {
+    /// The graph of `problem`'s precedences; `None` on a cycle, which a
+    /// validated problem does not have.
+    pub(crate) fn of(problem: &Problem) -> Option<PrecedenceGraph> {
+        let n = problem.jobs().len();
+        let mut preds: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+        let mut succs: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for p in problem.precedences() {
+            let (b, a) = (p.before.index(), p.after.index());
+            match preds[a].iter_mut().find(|(q, _)| *q == b) {
+                Some(existing) => existing.1 = existing.1.max(p.wait),
+                None => {
+                    preds[a].push((b, p.wait));
+                    succs[b].push(a as u32);
+                }
+            }
+        }
+        let topo: Vec<usize> = crate::graph::topological_order(&succs)
+            .ok()?
+            .into_iter()
+            .map(|j| j as usize)
+            .collect();
+        let mut rank = vec![0; n];
+        for (r, &j) in topo.iter().enumerate() {
+            rank[j] = r;
+        }
+        let mut reach = vec![false; n * n];
+        for &j in &topo {
+            for &(p, _) in &preds[j] {
+                reach[p * n + j] = true;
+                for i in 0..n {
+                    if reach[i * n + p] {
+                        reach[i * n + j] = true;
+                    }
+                }
+            }
+        }
+        Some(PrecedenceGraph {
+            preds,
+            topo,
+            rank,
+            reach,
+        })
+    }
+}
+
 impl Instance {
     fn new(problem: &Problem) -> Result<Instance, ExactError> {
         check_deterministic(problem)?;
@@ -293,39 +351,13 @@ impl Instance {
                 duration[j * m + a] = d;
             }
         }
-        let mut preds: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-        let mut succs: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for p in problem.precedences() {
-            let (b, a) = (p.before.index(), p.after.index());
-            match preds[a].iter_mut().find(|(q, _)| *q == b) {
-                Some(existing) => existing.1 = existing.1.max(p.wait),
-                None => {
-                    preds[a].push((b, p.wait));
-                    succs[b].push(a as u32);
-                }
-            }
-        }
-        // The problem checked that the precedences are acyclic.
-        let topo: Vec<usize> = crate::graph::topological_order(&succs)
-            .map_err(|_| ExactError::Verification("precedence cycle".into()))?
-            .into_iter()
-            .map(|j| j as usize)
-            .collect();
-        let mut rank = vec![0; n];
-        for (r, &j) in topo.iter().enumerate() {
-            rank[j] = r;
-        }
-        let mut reach = vec![false; n * n];
-        for &j in &topo {
-            for &(p, _) in &preds[j] {
-                reach[p * n + j] = true;
-                for i in 0..n {
-                    if reach[i * n + p] {
-                        reach[i * n + j] = true;
-                    }
-                }
-            }
-        }
+        let PrecedenceGraph {
+            preds,
+            topo,
+            rank,
+            reach,
+        } = PrecedenceGraph::of(problem)
+            .ok_or_else(|| ExactError::Verification("precedence cycle".into()))?;
         let mut est = vec![0.0f64; n];
         for &j in &topo {
             for &(p, w) in &preds[j] {

@@ -13,6 +13,7 @@
 //! repetition it would be on and the job's clamp.
 
 use std::cmp::Ordering;
+use std::collections::BinaryHeap;
 
 use crate::ids::{AgentId, JobId};
 use crate::model::{Deadline, Problem};
@@ -49,6 +50,34 @@ pub fn earliest_deadline_first(problem: &Problem) -> Schedule {
 /// random skilled one. Deterministic for a given generator state.
 pub fn randomized(problem: &Problem, rng: &mut rand_chacha::ChaCha8Rng) -> Schedule {
     list_schedule(problem, Some(rng))
+}
+
+/// A ready job in the list schedule's heap, ordered so that the heap's top
+/// is the job that `priority` puts first.
+struct Ready<'a> {
+    job: usize,
+    priority: &'a dyn Fn(usize, usize) -> Ordering,
+}
+
+impl PartialEq for Ready<'_> {
+    fn eq(&self, other: &Self) -> bool {
+        self.job == other.job
+    }
+}
+
+impl Eq for Ready<'_> {}
+
+impl PartialOrd for Ready<'_> {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Ready<'_> {
+    fn cmp(&self, other: &Self) -> Ordering {
+        // Reversed: `BinaryHeap` is a max-heap.
+        (self.priority)(other.job, self.job)
+    }
 }
 
 fn list_schedule(problem: &Problem, mut rng: Option<&mut rand_chacha::ChaCha8Rng>) -> Schedule {
@@ -104,20 +133,52 @@ fn list_schedule(problem: &Problem, mut rng: Option<&mut rand_chacha::ChaCha8Rng
     let mut agent_free = vec![0.0f64; n_agents];
     let mut done = vec![0u32; n_agents * n_tasks];
     let mut release = vec![0.0f64; n];
+    // The ready jobs: a list in the order the random picks index (each pick
+    // swap-removes, each release pushes), and a heap on the priority for the
+    // earliest-due pick. Scanning the list for the minimum, as once done, made
+    // a schedule of wide problems quadratic (20,000 jobs: 4 s); the heap gives
+    // the same minimum (the priority is a total order) in logarithmic time.
+    // Jobs taken by a random pick stay in the heap and are skipped when they
+    // surface.
     let mut ready: Vec<usize> = (0..n).filter(|&j| waiting_for[j] == 0).collect();
+    let mut place = vec![usize::MAX; n];
+    for (i, &j) in ready.iter().enumerate() {
+        place[j] = i;
+    }
+    let mut by_priority: BinaryHeap<Ready<'_>> = ready
+        .iter()
+        .map(|&job| Ready {
+            job,
+            priority: &priority,
+        })
+        .collect();
     while !ready.is_empty() {
-        let (mut pos, &(mut job)) = ready
-            .iter()
-            .enumerate()
-            .min_by(|(_, a), (_, b)| priority(**a, **b))
-            .expect("ready is not empty");
+        let mut job = loop {
+            let top = by_priority
+                .pop()
+                .expect("every ready job is in the heap")
+                .job;
+            if place[top] != usize::MAX {
+                break top;
+            }
+        };
+        let mut pos = place[job];
         if let Some(rng) = rng.as_deref_mut()
             && rng.random_bool(0.5)
         {
+            // The earliest-due job goes back: it is still ready.
+            by_priority.push(Ready {
+                job,
+                priority: &priority,
+            });
             pos = rng.random_range(0..ready.len());
             job = ready[pos];
         }
         ready.swap_remove(pos);
+        place[job] = usize::MAX;
+        if let Some(&moved) = ready.get(pos) {
+            place[moved] = pos;
+        }
         let job_id = JobId::from_index(job);
         let task = problem.job(job_id).task;
         let mut best: Option<(f64, AgentId)> = None;
@@ -149,7 +210,12 @@ fn list_schedule(problem: &Problem, mut rng: Option<&mut rand_chacha::ChaCha8Rng
             release[s] = release[s].max(finish + wait);
             waiting_for[s] -= 1;
             if waiting_for[s] == 0 {
+                place[s] = ready.len();
                 ready.push(s);
+                by_priority.push(Ready {
+                    job: s,
+                    priority: &priority,
+                });
             }
         }
     }

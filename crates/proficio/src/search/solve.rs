@@ -11,7 +11,9 @@ use crate::ids::JobId;
 use crate::model::Problem;
 use crate::schedule::Schedule;
 use crate::search::cp::{self, CpConfig, Surrogate};
-use crate::search::evolution::{Evolution, Limits, Progress, SearchProblem, SearchResult, run};
+use crate::search::evolution::{
+    Evolution, Limits, Progress, Repair, SearchProblem, SearchResult, run,
+};
 use crate::search::greedy::earliest_deadline_first;
 use crate::search::objective::{Objective, Scorer};
 
@@ -32,6 +34,11 @@ pub struct SolveConfig {
     /// Problems with at most this many jobs get a CP start (0: never);
     /// [`CP_START_JOBS`] by default.
     pub cp_start_jobs: usize,
+    /// Deterministic problems with at most this many jobs get the CP
+    /// engine's large-neighbourhood repair inside the search (0: never),
+    /// unless the CP start proved its schedule optimal; [`CP_REPAIR_JOBS`]
+    /// by default.
+    pub cp_repair_jobs: usize,
 }
 
 impl Default for SolveConfig {
@@ -43,6 +50,7 @@ impl Default for SolveConfig {
             time_limit: 10.0,
             seed: 0,
             cp_start_jobs: CP_START_JOBS,
+            cp_repair_jobs: CP_REPAIR_JOBS,
         }
     }
 }
@@ -210,6 +218,37 @@ const CP_START_SHARE: f64 = 0.5;
 /// solving on benchmark-shaped problems of 20 jobs).
 const CP_START_STEPS: u64 = 20_000;
 
+/// Whether no duration of the problem has spread: the CP's surrogate is then
+/// the problem itself.
+fn is_deterministic(problem: &Problem) -> bool {
+    (0..problem.tasks().len()).all(|t| {
+        let task = crate::ids::TaskId::from_index(t);
+        problem
+            .skilled_agents(task)
+            .iter()
+            .all(|&a| problem.skill(a, task).is_some_and(|s| s.sd == 0.0))
+    })
+}
+
+/// Deterministic problems up to this many jobs get the CP engine's
+/// large-neighbourhood repair inside the search ([`Repair`]) by default.
+/// Measured on benchmark-shaped problems (2 s of search, one core): 2% to
+/// 4% shorter makespans at 30 jobs and up to 1% at 40, where the
+/// mutations alone stall in the same local optimum at any time limit. On
+/// noisy problems and on problems with learning its surrogate (fixed
+/// practice, no spread) misleads it, and it made the results no better or
+/// worse, so it is left to deterministic ones.
+pub const CP_REPAIR_JOBS: usize = 60;
+
+/// The repair's settings (BENCHMARKS.md, "Large-neighbourhood repair").
+const REPAIR: Repair = Repair {
+    every: 20,
+    size: 12,
+    steps: 3_000,
+    seconds: 0.5,
+    surrogate: Surrogate::Mean,
+};
+
 /// Runs the CP engine on the problem's deterministic surrogate: durations
 /// at their means for a deterministic problem; for a noisy one padded to
 /// `mean + z sd` with `z` at the problem's risk (the practitioner's
@@ -221,13 +260,7 @@ fn cp_start(
     start: &Start,
 ) -> (Option<Schedule>, Option<CpStart>) {
     let clock = Instant::now();
-    let deterministic = (0..problem.tasks().len()).all(|t| {
-        let task = crate::ids::TaskId::from_index(t);
-        problem
-            .skilled_agents(task)
-            .iter()
-            .all(|&a| problem.skill(a, task).is_some_and(|s| s.sd == 0.0))
-    });
+    let deterministic = is_deterministic(problem);
     let surrogates: &[Surrogate] = if deterministic {
         &[Surrogate::Mean]
     } else {
@@ -306,9 +339,14 @@ pub fn solve(
         generations: config.generations,
         time: Some(Duration::from_secs_f64(config.time_limit).saturating_sub(clock.elapsed())),
     };
+    let proven = cp_report.as_ref().is_some_and(|r| r.proven && r.taken);
+    let repair =
+        (problem.jobs().len() <= config.cp_repair_jobs && is_deterministic(problem) && !proven)
+            .then_some(REPAIR);
     let mut method = Evolution {
         population: config.population,
         offspring: 2 * config.population,
+        repair,
         ..Evolution::default()
     };
     let result = run(
@@ -414,5 +452,116 @@ mod tests {
         assert_eq!(a.file, b.file);
         assert_eq!(a.result.generations, 5);
         assert_eq!(a.file.pinned, vec![first.name.clone()]);
+    }
+
+    /// A benchmark-shaped problem whose every job is due at its finish time in
+    /// the CP-proven optimum: a schedule that meets them is known to exist,
+    /// and the greedy start usually misses some.
+    fn tightened(tasks: usize, seed: u64) -> Option<(Problem, Schedule)> {
+        use crate::format::DeadlineEntry;
+        let mut file = crate::benchmarks::hri_benchmark(tasks, seed);
+        let problem = Problem::from_file(file.clone()).unwrap();
+        let cp_config = CpConfig {
+            time_limit: Duration::from_secs(20),
+            ..CpConfig::default()
+        };
+        let outcome = cp::solve(&problem, &cp_config).unwrap();
+        let optimum = outcome.solution()?.schedule.clone();
+        let timing = crate::timing::Plan::new(&problem, &optimum).expected_timing();
+        // Every job gets a deadline at its finish in the optimum.
+        file.deadlines = (0..problem.jobs().len())
+            .map(|j| DeadlineEntry {
+                job: Some(problem.jobs()[j].name.clone()),
+                by: Some(timing.finish[j]),
+                from: None,
+                to: None,
+                within: None,
+            })
+            .collect();
+        let problem = Problem::from_file(file).unwrap();
+        let optimum = Schedule::new(&problem, optimum.lists().to_vec()).unwrap();
+        Some((problem, optimum))
+    }
+
+    #[test]
+    fn the_search_finds_a_robust_schedule_where_one_is_known_and_the_start_is_not() {
+        let objective = Objective::default();
+        let mut scorer = Scorer::default();
+        let mut cases = 0;
+        for seed in 0..12 {
+            let Some((problem, optimum)) = tightened(12, seed) else {
+                continue;
+            };
+            assert!(scorer.score(&problem, &optimum, &objective).robust);
+            let edf = earliest_deadline_first(&problem);
+            if scorer.score(&problem, &edf, &objective).robust {
+                continue;
+            }
+            cases += 1;
+            // The evolutionary search alone (no CP start): its feasibility
+            // first ranking must lead it to a schedule that meets them.
+            let config = SolveConfig {
+                generations: Some(300),
+                time_limit: 60.0,
+                seed,
+                cp_start_jobs: 0,
+                ..SolveConfig::default()
+            };
+            let start = start_from(&problem, None, &[]).unwrap();
+            let found = solve(&problem, &config, start, &mut |_| {}).unwrap();
+            assert!(found.cp_start.is_none());
+            assert!(
+                found.result.best.score.robust,
+                "seed {seed}: not robust, shortfall {}",
+                found.result.best.score.shortfall
+            );
+        }
+        assert!(cases >= 6, "only {cases} problems where the start misses");
+    }
+
+    #[test]
+    fn the_cp_start_reaches_the_proven_optimum_of_a_deterministic_problem() {
+        let problem = Problem::from_file(crate::benchmarks::hri_benchmark(14, 2)).unwrap();
+        let exact = cp::solve(
+            &problem,
+            &CpConfig {
+                time_limit: Duration::from_secs(20),
+                ..CpConfig::default()
+            },
+        )
+        .unwrap();
+        assert!(exact.is_optimal());
+        let optimum = exact.solution().unwrap().makespan;
+        let config = SolveConfig {
+            generations: Some(2),
+            seed: 1,
+            ..SolveConfig::default()
+        };
+        let found = solve(
+            &problem,
+            &config,
+            start_from(&problem, None, &[]).unwrap(),
+            &mut |_| {},
+        )
+        .unwrap();
+        let cp = found.cp_start.expect("14 jobs get a CP start");
+        assert_eq!(cp.surrogate, Surrogate::Mean);
+        assert!(cp.proven);
+        let best = crate::timing::Plan::new(&problem, &found.result.best.schedule);
+        assert_eq!(best.expected_timing().makespan, optimum);
+        // Turned off, the same two generations stay above it.
+        let off = SolveConfig {
+            cp_start_jobs: 0,
+            ..config
+        };
+        let alone = solve(
+            &problem,
+            &off,
+            start_from(&problem, None, &[]).unwrap(),
+            &mut |_| {},
+        )
+        .unwrap();
+        assert!(alone.cp_start.is_none());
+        assert!(alone.result.best.score.z1 >= optimum);
     }
 }
