@@ -681,6 +681,9 @@ fn tournament(population: &[Candidate], size: usize, rng: &mut ChaCha8Rng) -> us
     best
 }
 
+/// Children per parallel task in [`score_lists`].
+const MIN_CHUNK: usize = 24;
+
 /// Validates and scores children in parallel; also returns how many were
 /// rejected because their orders contradict the precedences. Children that
 /// [`Scorer::score_below`] screens out against `threshold` (they could not
@@ -695,8 +698,12 @@ fn score_lists(
 ) -> (Vec<Candidate>, u64, u64) {
     let objective = &problem.objective;
     // `None`: not scored, the time being up; `Some(Err)`: not a valid schedule.
+    // Chunks of at least `MIN_CHUNK` children: most are screened out in
+    // about a microsecond, and smaller tasks cost more in scheduling
+    // between threads than they save.
     let outcomes: Vec<Option<Result<Option<Candidate>, ()>>> = children
         .into_par_iter()
+        .with_min_len(MIN_CHUNK)
         .map_init(
             || {
                 (
