@@ -1346,11 +1346,7 @@ impl Model {
 mod tests {
     use super::*;
     use crate::benchmarks::hri_benchmark;
-    use crate::format::{
-        AgentEntry, AgentKind, DeadlineEntry, FORMAT_VERSION, JobEntry, PrecedenceEntry,
-        ProblemFile, SkillEntry,
-    };
-    use crate::search::exact::{self, ExhaustiveLimits, MilpOutcome};
+    use crate::search::exact::{self, MilpOutcome};
     use rand::SeedableRng;
 
     const LIMIT: Duration = Duration::from_secs(20);
