@@ -10,6 +10,20 @@
 //! that the orders do not contradict the precedences. Only the children that
 //! pass are built and run through the bound.
 //!
+//! On the way the screen also bounds the Gaussian bound's quantile from
+//! below. Every job finishes no earlier than any chain of jobs and waits
+//! that ends with it, and a duration `clamp(N, min, max)` is at least the
+//! normal draw `N` when `max` is absent (or, up to a probability of
+//! `P(N > 8 sd) < 6.3e-16`, when it lies at least 8 sd above the mean) and at
+//! least `min` always. So along the chain that releases each job under
+//! nominal durations, the makespan is at least a constant plus a sum of
+//! independent normal draws, and its `1 - risk` quantile at least that sum's
+//! (`constant + mean + z sd`, `z` taken at `1 - risk - jobs * 6.3e-16`); the
+//! bound, an upper bound of the true quantile, is above it too. On noisy
+//! problems it lies close below the bound's quantile, far closer than the
+//! nominal makespan, and screens out many more children; being a true lower
+//! bound it never drops one that could have entered the population.
+//!
 //! The pass visits the jobs in exactly the order of [`crate::Schedule`]'s
 //! topological sort (Kahn's algorithm, the same queue discipline) and applies
 //! the same operations as [`crate::Plan::nominal_makespan_and_mean_finish`],
@@ -54,7 +68,9 @@ pub struct Nominal {
     /// The mean of the jobs' nominal finish times (the search's tie-break).
     pub mean_finish: f64,
     /// A lower bound of the makespan's `1 - risk` quantile, hence of the
-    /// Gaussian bound's (which is above the true one): see [`Path`].
+    /// Gaussian bound's (which is above the true one): the largest, over the jobs, of the
+    /// `1 - risk` quantile of the chain of jobs and waits that releases the job, taken as a
+    /// constant plus a sum of normal draws (see the module documentation).
     pub quantile_below: f64,
 }
 
