@@ -1,15 +1,16 @@
 //! The console as a client sees it: the real app on a free loopback port,
 //! a temporary database, requests over HTTP.
 
-use std::collections::HashMap;
+mod common;
+
 use std::sync::Arc;
 
 use proficio_console::store::{self, ScratchDatabase, Store};
-use proficio_console::{Config, MAX_BODY, app};
+use proficio_console::{Config, MAX_BODY};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-const LEGO: &str = include_str!("../../../examples/lego-cell.json");
+use common::{LEGO, good_times, id_of, lego, serve, times_for};
 
 /// Every test below runs twice, on each store: `sqlite::NAME` on a
 /// temporary SQLite file, `postgres::NAME` on a fresh database of the
@@ -104,12 +105,7 @@ struct Server {
 
 impl Server {
     async fn start(db: &Db, config: Config) -> Server {
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let base = format!("http://{}", listener.local_addr().unwrap());
-        let app = app(open_store(db).await, config);
-        let task = tokio::spawn(async move {
-            axum::serve(listener, app).await.unwrap();
-        });
+        let (base, task) = serve(open_store(db).await, config).await;
         Server {
             base,
             client: reqwest::Client::new(),
@@ -172,47 +168,6 @@ impl Server {
         assert_eq!(status, StatusCode::CREATED, "{view}");
         view
     }
-}
-
-fn lego() -> Value {
-    serde_json::from_str(LEGO).unwrap()
-}
-
-fn task_of_job() -> HashMap<String, String> {
-    lego()["jobs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|j| {
-            (
-                j["id"].as_str().unwrap().to_string(),
-                j["task"].as_str().unwrap().to_string(),
-            )
-        })
-        .collect()
-}
-
-/// One time per job of the view's open round, `seconds(i)` for the i-th.
-fn times_for(view: &Value, seconds: impl Fn(usize) -> Value) -> Value {
-    let tasks = task_of_job();
-    let mut observations = Vec::new();
-    for (agent, jobs) in view["schedule"]["agents"].as_object().unwrap() {
-        for job in jobs.as_array().unwrap() {
-            let job = job.as_str().unwrap();
-            let i = observations.len();
-            observations.push(json!({"agent": agent, "task": tasks[job], "job": job,
-                                     "duration": seconds(i)}));
-        }
-    }
-    json!({"version": 1, "observations": observations})
-}
-
-fn good_times(view: &Value) -> Value {
-    times_for(view, |i| json!(40.0 + 3.0 * i as f64))
-}
-
-fn id_of(view: &Value) -> i64 {
-    view["id"].as_i64().unwrap()
 }
 
 async fn record(server: &Server, view: &Value) -> (StatusCode, Value) {

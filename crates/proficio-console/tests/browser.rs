@@ -269,6 +269,18 @@ async fn type_into(field: &Element, text: &str) {
     field.send_keys(text).await.unwrap();
 }
 
+/// Presses the submit button of round `round`'s form.
+async fn submit_round(client: &Client, round: u32) {
+    let button = format!("form[action*='/rounds/{round}'] button[type='submit']");
+    client
+        .find(Locator::Css(&button))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+}
+
 /// The validation message beside field `i`, if any.
 async fn message_beside(client: &Client, i: usize) -> Option<String> {
     let beside = format!("input#t{i} + span.error");
@@ -361,15 +373,7 @@ async fn operator_round(client: &Client, base: &str, store: &Arc<dyn Store>, art
         };
         type_into(field, &text).await;
     }
-    client
-        .find(Locator::Css(
-            "form[action*='/rounds/1'] button[type='submit']",
-        ))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    submit_round(client, 1).await;
     let message = until("a message beside the bad time", || {
         message_beside(client, bad)
     })
@@ -400,15 +404,7 @@ async fn operator_round(client: &Client, base: &str, store: &Arc<dyn Store>, art
     for (i, field) in fields.iter().enumerate() {
         type_into(field, &seconds(i)).await;
     }
-    client
-        .find(Locator::Css(
-            "form[action*='/rounds/1'] button[type='submit']",
-        ))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    submit_round(client, 1).await;
     wait_for_round(client, 2, rounds).await;
     assert_eq!(client.current_url().await.unwrap().path(), url.path());
     assert_eq!(check_chart(client, 2).await, jobs);

@@ -3,16 +3,17 @@
 //! questionnaire), the questionnaire's form route and the people's names of
 //! the create form.
 
-use std::collections::HashMap;
+mod common;
+
 use std::path::Path;
 use std::sync::Arc;
 
+use proficio_console::Config;
 use proficio_console::store::{SqliteStore, Store};
-use proficio_console::{Config, app};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-const LEGO: &str = include_str!("../../../examples/lego-cell.json");
+use common::{LEGO, good_times, id_of, lego, serve};
 
 /// The store under test.
 fn open_store(path: &Path) -> Arc<dyn Store> {
@@ -28,12 +29,7 @@ struct Server {
 
 impl Server {
     async fn start(db: &Path, config: Config) -> Server {
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let base = format!("http://{}", listener.local_addr().unwrap());
-        let app = app(open_store(db), config);
-        let task = tokio::spawn(async move {
-            axum::serve(listener, app).await.unwrap();
-        });
+        let (base, task) = serve(open_store(db), config).await;
         let client = reqwest::Client::builder()
             .redirect(reqwest::redirect::Policy::none())
             .build()
@@ -113,43 +109,6 @@ impl Server {
         assert_eq!(status, StatusCode::OK, "{next}");
         next
     }
-}
-
-fn id_of_view(view: &Value) -> i64 {
-    view["id"].as_i64().unwrap()
-}
-
-fn lego() -> Value {
-    serde_json::from_str(LEGO).unwrap()
-}
-
-fn task_of_job() -> HashMap<String, String> {
-    lego()["jobs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|j| {
-            (
-                j["id"].as_str().unwrap().to_string(),
-                j["task"].as_str().unwrap().to_string(),
-            )
-        })
-        .collect()
-}
-
-/// One time per job of the view's open round, in the schedule's order.
-fn good_times(view: &Value) -> Value {
-    let tasks = task_of_job();
-    let mut observations = Vec::new();
-    for (agent, jobs) in view["schedule"]["agents"].as_object().unwrap() {
-        for job in jobs.as_array().unwrap() {
-            let job = job.as_str().unwrap();
-            let duration = 40.0 + 3.0 * observations.len() as f64;
-            observations.push(json!({"agent": agent, "task": tasks[job], "job": job,
-                                     "duration": duration}));
-        }
-    }
-    json!({"version": 1, "observations": observations})
 }
 
 /// The distinct tasks `person` has done in the recorded rounds of `view`.
@@ -566,9 +525,6 @@ async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questio
         )
         .await;
     assert_eq!(status, StatusCode::CREATED, "{named}");
-    assert_eq!(
-        template_agents(&db, id_of_view(&named)),
-        ["Ana", "Bo", "sawyer"]
-    );
+    assert_eq!(template_agents(&db, id_of(&named)), ["Ana", "Bo", "sawyer"]);
     server.stop().await;
 }

@@ -340,6 +340,19 @@ pub fn generate(config: &GeneratorConfig, seed: u64) -> Result<ProblemFile, Gene
     })
 }
 
+/// A generated problem of `jobs` jobs and `agents` agents with the default
+/// settings otherwise: the library's unit tests' common fixture.
+#[cfg(test)]
+pub(crate) fn generated_problem(jobs: usize, agents: usize, seed: u64) -> crate::model::Problem {
+    let config = GeneratorConfig {
+        jobs,
+        agents,
+        ..GeneratorConfig::default()
+    };
+    crate::model::Problem::from_file(generate(&config, seed).expect("a valid configuration"))
+        .expect("generated problems are valid")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

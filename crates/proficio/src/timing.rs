@@ -80,12 +80,36 @@ pub struct Plan {
     scratch: PlanScratch,
 }
 
+/// How many jobs of a task an agent's list has had so far. A count belongs
+/// to the list whose number (`epoch`, one per list and call) it carries and
+/// reads as 0 in any other, so nothing is cleared between lists: clearing a
+/// count per task for every list cost agents × tasks per candidate, more
+/// than the jobs themselves on problems with many tasks.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Tally {
+    epoch: u64,
+    count: u32,
+}
+
+impl Tally {
+    /// The count so far in list `epoch`, then one more.
+    #[inline]
+    pub(crate) fn next(&mut self, epoch: u64) -> u32 {
+        if self.epoch != epoch {
+            *self = Tally { epoch, count: 0 };
+        }
+        self.count += 1;
+        self.count - 1
+    }
+}
+
 /// Working buffers of [`Plan::rebuild`]; they carry no part of the plan.
 #[derive(Clone, Debug, Default)]
 struct PlanScratch {
     repetition_in_list: Vec<u32>,
     agent_previous_of_job: Vec<u32>,
-    done_per_task: Vec<u32>,
+    done_per_task: Vec<Tally>,
+    list_epoch: u64,
     has_successor: Vec<bool>,
     agent_of: Vec<u32>,
     position: Vec<u32>,
@@ -119,13 +143,15 @@ impl Plan {
         scratch.repetition_in_list.resize(n, 0);
         scratch.agent_previous_of_job.clear();
         scratch.agent_previous_of_job.resize(n, NO_SLOT);
+        scratch
+            .done_per_task
+            .resize(problem.tasks().len(), Tally::default());
         for list in schedule.lists() {
-            scratch.done_per_task.clear();
-            scratch.done_per_task.resize(problem.tasks().len(), 0);
+            scratch.list_epoch += 1;
             for (i, &job) in list.iter().enumerate() {
                 let task = problem.job(job).task.index();
-                scratch.repetition_in_list[job.index()] = scratch.done_per_task[task];
-                scratch.done_per_task[task] += 1;
+                scratch.repetition_in_list[job.index()] =
+                    scratch.done_per_task[task].next(scratch.list_epoch);
                 if i > 0 {
                     scratch.agent_previous_of_job[job.index()] =
                         self.slot_of_job[list[i - 1].index()];
@@ -468,7 +494,7 @@ pub struct Timing {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::generate::{GeneratorConfig, generate};
+    use crate::generate::generated_problem;
     use crate::search::greedy::randomized;
     use rand::SeedableRng;
 
@@ -497,12 +523,7 @@ mod tests {
         // larger first, so stale entries would show.
         let mut plan = Plan::default();
         for (jobs, agents, seed) in [(80, 5, 1), (30, 3, 2), (50, 2, 3)] {
-            let config = GeneratorConfig {
-                jobs,
-                agents,
-                ..GeneratorConfig::default()
-            };
-            let problem = Problem::from_file(generate(&config, seed).unwrap()).unwrap();
+            let problem = generated_problem(jobs, agents, seed);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             for _ in 0..5 {
                 let schedule = randomized(&problem, &mut rng);
@@ -514,12 +535,7 @@ mod tests {
 
     #[test]
     fn the_tabled_means_are_the_curve_means() {
-        let config = GeneratorConfig {
-            jobs: 40,
-            agents: 3,
-            ..GeneratorConfig::default()
-        };
-        let problem = Problem::from_file(generate(&config, 4).unwrap()).unwrap();
+        let problem = generated_problem(40, 3, 4);
         for (a, _) in problem.agents().iter().enumerate() {
             let agent = crate::ids::AgentId::from_index(a);
             for (t, _) in problem.tasks().iter().enumerate() {

@@ -9,6 +9,7 @@ use proficio::format::{
     AgentEntry, AgentKind, DeadlineEntry, FORMAT_VERSION, JobEntry, PrecedenceEntry, ProblemFile,
     SkillEntry,
 };
+use proficio::search::cp::{CpConfig, CpOutcome};
 use proficio::search::exact::{
     ExactError, ExactSolution, ExhaustiveLimits, MilpOutcome, exhaustive, milp,
 };
@@ -208,7 +209,6 @@ fn exhaustive_and_milp_agree_on_tiny_random_problems() {
 
 #[test]
 fn the_cp_engine_finds_the_exhaustive_optimum_of_tiny_random_problems() {
-    use proficio::search::cp::{self, CpConfig, CpOutcome};
     let config = CpConfig {
         time_limit: Duration::from_secs(10),
         ..CpConfig::default()
@@ -217,7 +217,10 @@ fn the_cp_engine_finds_the_exhaustive_optimum_of_tiny_random_problems() {
     for seed in 0..40 {
         let problem = tiny_problem(seed);
         let expected = enumerate(&problem);
-        match (expected, cp::solve(&problem, &config).unwrap()) {
+        match (
+            expected,
+            proficio::search::cp::solve(&problem, &config).unwrap(),
+        ) {
             (Some(e), CpOutcome::Optimal(s)) => {
                 assert_eq!(s.makespan, e.makespan, "seed {seed}");
                 check_reevaluates(&problem, &s);
@@ -379,7 +382,13 @@ const RELATIVE: &str = r#"{"version": 1,
 #[test]
 fn relative_deadlines_follow_the_as_early_as_possible_semantics() {
     let problem = parse(&format!("{RELATIVE}]}}"));
-    for solution in [enumerate(&problem).unwrap(), solve(&problem).unwrap()] {
+    let cp = proficio::search::cp::solve(&problem, &CpConfig::default()).unwrap();
+    assert!(cp.is_optimal());
+    for solution in [
+        enumerate(&problem).unwrap(),
+        solve(&problem).unwrap(),
+        cp.solution().unwrap().clone(),
+    ] {
         assert_eq!(solution.makespan, 20.0);
         check_reevaluates(&problem, &solution);
     }
@@ -388,6 +397,10 @@ fn relative_deadlines_follow_the_as_early_as_possible_semantics() {
     let problem = parse(&format!(r#"{RELATIVE}, {{"job": "from", "by": 12}}]}}"#));
     assert!(enumerate(&problem).is_none());
     assert_eq!(milp(&problem, LIMIT).unwrap(), MilpOutcome::Infeasible);
+    assert_eq!(
+        proficio::search::cp::solve(&problem, &CpConfig::default()).unwrap(),
+        CpOutcome::Infeasible
+    );
 }
 
 #[test]

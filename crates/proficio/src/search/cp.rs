@@ -151,7 +151,7 @@ use crate::ids::{AgentId, JobId};
 use crate::model::{Deadline, Problem};
 use crate::normal::{clamped_mean, clamped_moments};
 use crate::schedule::Schedule;
-use crate::search::exact::{ExactSolution, PrecedenceGraph};
+use crate::search::exact::{ExactOutcome, ExactSolution, PrecedenceGraph};
 use crate::search::greedy::earliest_deadline_first;
 use crate::timing::Plan;
 
@@ -224,42 +224,10 @@ impl Default for CpConfig {
     }
 }
 
-/// What [`solve`] found. Optimality and infeasibility are for the surrogate
-/// (see the module documentation); the schedules' makespans are re-timed.
-#[derive(Clone, Debug, PartialEq)]
-pub enum CpOutcome {
-    /// A proven optimum of the surrogate.
-    Optimal(ExactSolution),
-    /// The time limit was reached: the best schedule found.
-    Feasible {
-        /// The best schedule found (warm start included).
-        solution: ExactSolution,
-        /// A lower bound of the surrogate's optimal makespan.
-        lower_bound: f64,
-    },
-    /// No schedule meets every deadline under the surrogate durations.
-    Infeasible,
-    /// The time limit was reached before a schedule meeting the deadlines was found.
-    Unknown {
-        /// A lower bound of the surrogate's optimal makespan.
-        lower_bound: f64,
-    },
-}
-
-impl CpOutcome {
-    /// The schedule found, proven optimal or not.
-    pub fn solution(&self) -> Option<&ExactSolution> {
-        match self {
-            CpOutcome::Optimal(solution) | CpOutcome::Feasible { solution, .. } => Some(solution),
-            CpOutcome::Infeasible | CpOutcome::Unknown { .. } => None,
-        }
-    }
-
-    /// True for a proven optimum.
-    pub fn is_optimal(&self) -> bool {
-        matches!(self, CpOutcome::Optimal(_))
-    }
-}
+/// What [`solve`] found ([`ExactOutcome`]). Optimality and infeasibility are
+/// for the surrogate (see the module documentation); the schedules' makespans
+/// are re-timed.
+pub type CpOutcome = ExactOutcome;
 
 /// Why the CP engine cannot answer.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -1365,29 +1333,6 @@ mod tests {
     fn meets_deadlines(problem: &Problem, schedule: &Schedule) -> bool {
         let timing = Plan::new(problem, schedule).expected_timing();
         timing.deadline_slack.iter().all(|&s| s >= 0.0)
-    }
-
-    /// The relative-deadline problem of the exact solvers' tests: with free
-    /// start times `from` would wait until 5 (makespan 15), but jobs start as
-    /// early as they can, so the optimum is 20; with `from` due by 12 as well
-    /// no as-early-as-possible schedule works.
-    const RELATIVE: &str = r#"{"version": 1,
-      "agents": [{"id": "ann", "kind": "human"}, {"id": "bob", "kind": "robot"}],
-      "skills": [{"agent": "ann", "task": "x", "c": 10, "k": 0, "beta": 0, "sd": 0},
-                 {"agent": "bob", "task": "y", "c": 5, "k": 0, "beta": 0, "sd": 0}],
-      "jobs": [{"id": "x", "task": "x"}, {"id": "from", "task": "y"}, {"id": "to", "task": "y"}],
-      "precedence": [{"before": "x", "after": "to"}],
-      "deadlines": [{"from": "from", "to": "to", "within": 10}"#;
-
-    #[test]
-    fn relative_deadlines_follow_the_as_early_as_possible_semantics() {
-        let problem = Problem::from_json(&format!("{RELATIVE}]}}")).unwrap();
-        let outcome = solve(&problem, &config()).unwrap();
-        assert_eq!(outcome.solution().map(|s| s.makespan), Some(20.0));
-        assert!(outcome.is_optimal());
-        let problem =
-            Problem::from_json(&format!(r#"{RELATIVE}, {{"job": "from", "by": 12}}]}}"#)).unwrap();
-        assert_eq!(solve(&problem, &config()).unwrap(), CpOutcome::Infeasible);
     }
 
     #[test]

@@ -940,21 +940,12 @@ impl SearchMethod for Evolution {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::generate::{GeneratorConfig, generate};
+    use crate::generate::generated_problem;
     use crate::search::greedy::earliest_deadline_first;
-
-    fn generated(jobs: usize, agents: usize, seed: u64) -> Problem {
-        let config = GeneratorConfig {
-            jobs,
-            agents,
-            ..GeneratorConfig::default()
-        };
-        Problem::from_file(generate(&config, seed).unwrap()).unwrap()
-    }
 
     #[test]
     fn the_search_never_ends_worse_than_its_start() {
-        let problem = generated(30, 3, 4);
+        let problem = generated_problem(30, 3, 4);
         let start = earliest_deadline_first(&problem);
         let sp = SearchProblem {
             problem: &problem,
@@ -1027,7 +1018,7 @@ mod tests {
     #[test]
     fn the_streamed_neighbourhood_draws_as_the_whole_one_would() {
         for (jobs, agents, seed, pin) in [(30, 3, 1, 0), (60, 4, 2, 3), (12, 2, 3, 1)] {
-            let problem = generated(jobs, agents, seed);
+            let problem = generated_problem(jobs, agents, seed);
             let start = earliest_deadline_first(&problem);
             let pinned: Vec<JobId> = start
                 .lists()
@@ -1059,7 +1050,7 @@ mod tests {
 
     #[test]
     fn a_time_limit_shorter_than_one_score_still_returns_the_start() {
-        let problem = generated(40, 3, 6);
+        let problem = generated_problem(40, 3, 6);
         let start = earliest_deadline_first(&problem);
         let sp = SearchProblem {
             problem: &problem,
@@ -1087,7 +1078,7 @@ mod tests {
 
     #[test]
     fn the_same_seed_gives_the_same_schedule_whatever_the_threads() {
-        let problem = generated(25, 3, 9);
+        let problem = generated_problem(25, 3, 9);
         let sp = SearchProblem {
             problem: &problem,
             objective: Objective {
@@ -1141,7 +1132,7 @@ mod tests {
             agents in 1usize..5,
             seed in 0u64..1000,
         ) {
-            let problem = generated(jobs, agents, seed);
+            let problem = generated_problem(jobs, agents, seed);
             let start = earliest_deadline_first(&problem);
             let pinned: Vec<JobId> = start.lists().iter().filter_map(|l| l.first().copied()).take(1).collect();
             let moves = Moves::new(&problem, &pinned);
@@ -1189,7 +1180,7 @@ mod tests {
 
     #[test]
     fn every_mutation_keeps_jobs_on_skilled_agents_and_pinned_jobs_in_place() {
-        let problem = generated(40, 4, 2);
+        let problem = generated_problem(40, 4, 2);
         let start = earliest_deadline_first(&problem);
         // Pin the first job of every agent.
         let pinned: Vec<JobId> = start

@@ -110,16 +110,18 @@ pub struct ExactSolution {
     pub makespan: f64,
 }
 
-/// What [`milp`] found.
+/// What an exact solver found: [`milp`] here, and the CP engine
+/// ([`crate::search::cp::solve`], where optimality and infeasibility are
+/// those of its surrogate). Makespans are always re-timed.
 #[derive(Clone, Debug, PartialEq)]
-pub enum MilpOutcome {
+pub enum ExactOutcome {
     /// A proven optimum.
     Optimal(ExactSolution),
     /// The time limit was reached: the best schedule found, not proven optimal.
     Feasible {
         /// The best schedule found.
         solution: ExactSolution,
-        /// A lower bound of the optimal makespan (the model's constant bound).
+        /// A lower bound of the optimal makespan.
         lower_bound: f64,
     },
     /// No schedule meets every deadline.
@@ -131,20 +133,23 @@ pub enum MilpOutcome {
     },
 }
 
-impl MilpOutcome {
+/// What [`milp`] found.
+pub type MilpOutcome = ExactOutcome;
+
+impl ExactOutcome {
     /// The schedule found, proven optimal or not.
     pub fn solution(&self) -> Option<&ExactSolution> {
         match self {
-            MilpOutcome::Optimal(solution) | MilpOutcome::Feasible { solution, .. } => {
+            ExactOutcome::Optimal(solution) | ExactOutcome::Feasible { solution, .. } => {
                 Some(solution)
             }
-            MilpOutcome::Infeasible | MilpOutcome::Unknown { .. } => None,
+            ExactOutcome::Infeasible | ExactOutcome::Unknown { .. } => None,
         }
     }
 
     /// True for a proven optimum.
     pub fn is_optimal(&self) -> bool {
-        matches!(self, MilpOutcome::Optimal(_))
+        matches!(self, ExactOutcome::Optimal(_))
     }
 }
 

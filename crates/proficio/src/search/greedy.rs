@@ -225,18 +225,13 @@ fn list_schedule(problem: &Problem, mut rng: Option<&mut rand_chacha::ChaCha8Rng
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::generate::{GeneratorConfig, generate};
+    use crate::generate::generated_problem;
 
     #[test]
     fn greedy_schedules_are_valid_for_generated_problems() {
         for (jobs, agents) in [(1, 1), (25, 3), (100, 5), (300, 10)] {
             for seed in 0..5 {
-                let config = GeneratorConfig {
-                    jobs,
-                    agents,
-                    ..GeneratorConfig::default()
-                };
-                let problem = Problem::from_file(generate(&config, seed).unwrap()).unwrap();
+                let problem = generated_problem(jobs, agents, seed);
                 let schedule = earliest_deadline_first(&problem);
                 let placed: usize = schedule.lists().iter().map(Vec::len).sum();
                 assert_eq!(placed, jobs);

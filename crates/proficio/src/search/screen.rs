@@ -35,6 +35,7 @@ use std::collections::VecDeque;
 use crate::constraints::precedence_release;
 use crate::ids::JobId;
 use crate::model::Problem;
+use crate::timing::Tally;
 
 /// An upper bound of `P(N > 8)` for a standard normal `N` (6.2210e-16).
 const SF_8: f64 = 6.23e-16;
@@ -51,7 +52,8 @@ pub struct NominalScreen {
     indegree: Vec<u32>,
     finish: Vec<f64>,
     ready: VecDeque<u32>,
-    done_per_task: Vec<u32>,
+    done_per_task: Vec<Tally>,
+    list_epoch: u64,
     path: Vec<Path>,
     /// The risk and number of jobs for which `z` was computed, cached
     /// between candidates.
@@ -122,9 +124,10 @@ impl NominalScreen {
         self.position.resize(n, 0);
         self.repetition.clear();
         self.repetition.resize(n, 0);
+        self.done_per_task
+            .resize(problem.tasks().len(), Tally::default());
         for (a, list) in lists.iter().enumerate() {
-            self.done_per_task.clear();
-            self.done_per_task.resize(problem.tasks().len(), 0);
+            self.list_epoch += 1;
             for (i, &job) in list.iter().enumerate() {
                 let j = job.index();
                 if j >= n || self.agent_of[j] != UNPLACED {
@@ -133,8 +136,7 @@ impl NominalScreen {
                 let task = problem.job(job).task;
                 self.agent_of[j] = a as u32;
                 self.position[j] = i as u32;
-                self.repetition[j] = self.done_per_task[task.index()];
-                self.done_per_task[task.index()] += 1;
+                self.repetition[j] = self.done_per_task[task.index()].next(self.list_epoch);
             }
         }
         if self.agent_of.contains(&UNPLACED) {
@@ -230,7 +232,7 @@ impl NominalScreen {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::generate::{GeneratorConfig, generate};
+    use crate::generate::generated_problem;
     use crate::schedule::Schedule;
     use crate::search::greedy::randomized;
     use crate::timing::Plan;
@@ -240,12 +242,7 @@ mod tests {
     fn the_screen_agrees_with_the_plan_to_the_last_bit() {
         let mut screen = NominalScreen::default();
         for (jobs, agents, seed) in [(12, 2, 1), (50, 3, 2), (120, 6, 3)] {
-            let config = GeneratorConfig {
-                jobs,
-                agents,
-                ..GeneratorConfig::default()
-            };
-            let problem = Problem::from_file(generate(&config, seed).unwrap()).unwrap();
+            let problem = generated_problem(jobs, agents, seed);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             for _ in 0..20 {
                 let schedule = randomized(&problem, &mut rng);
@@ -266,12 +263,7 @@ mod tests {
         let mut screen = NominalScreen::default();
         let mut closer = 0;
         for (jobs, agents, seed) in [(12, 2, 1), (50, 3, 2), (120, 6, 3)] {
-            let config = GeneratorConfig {
-                jobs,
-                agents,
-                ..GeneratorConfig::default()
-            };
-            let problem = Problem::from_file(generate(&config, seed).unwrap()).unwrap();
+            let problem = generated_problem(jobs, agents, seed);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             for _ in 0..20 {
                 let schedule = randomized(&problem, &mut rng);
@@ -307,12 +299,7 @@ mod tests {
 
     #[test]
     fn lists_that_are_not_a_schedule_are_refused() {
-        let config = GeneratorConfig {
-            jobs: 20,
-            agents: 3,
-            ..GeneratorConfig::default()
-        };
-        let problem = Problem::from_file(generate(&config, 5).unwrap()).unwrap();
+        let problem = generated_problem(20, 3, 5);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let schedule = randomized(&problem, &mut rng);
         let mut screen = NominalScreen::default();

@@ -256,11 +256,11 @@ const REPAIR: Repair = Repair {
 /// deadlines. The result is judged by the objective like any candidate.
 fn cp_start(
     problem: &Problem,
+    deterministic: bool,
     config: &SolveConfig,
     start: &Start,
 ) -> (Option<Schedule>, Option<CpStart>) {
     let clock = Instant::now();
-    let deterministic = is_deterministic(problem);
     let surrogates: &[Surrogate] = if deterministic {
         &[Surrogate::Mean]
     } else {
@@ -322,9 +322,10 @@ pub fn solve(
 ) -> Result<Solution, SolveError> {
     config.check()?;
     let clock = Instant::now();
+    let deterministic = is_deterministic(problem);
     let mut cp_report = None;
     if problem.jobs().len() <= config.cp_start_jobs {
-        let (schedule, report) = cp_start(problem, config, &start);
+        let (schedule, report) = cp_start(problem, deterministic, config, &start);
         if let Some(schedule) = schedule {
             start.schedule = schedule;
         }
@@ -340,9 +341,8 @@ pub fn solve(
         time: Some(Duration::from_secs_f64(config.time_limit).saturating_sub(clock.elapsed())),
     };
     let proven = cp_report.as_ref().is_some_and(|r| r.proven && r.taken);
-    let repair =
-        (problem.jobs().len() <= config.cp_repair_jobs && is_deterministic(problem) && !proven)
-            .then_some(REPAIR);
+    let repair = (problem.jobs().len() <= config.cp_repair_jobs && deterministic && !proven)
+        .then_some(REPAIR);
     let mut method = Evolution {
         population: config.population,
         offspring: 2 * config.population,
@@ -373,15 +373,10 @@ pub fn solve(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::generate::{GeneratorConfig, generate};
+    use crate::generate::generated_problem;
 
     fn problem() -> Problem {
-        let config = GeneratorConfig {
-            jobs: 12,
-            agents: 3,
-            ..GeneratorConfig::default()
-        };
-        Problem::from_file(generate(&config, 3).unwrap()).unwrap()
+        generated_problem(12, 3, 3)
     }
 
     #[test]
