@@ -338,6 +338,11 @@ pub struct StudyExperimentArgs {
     /// Share of a person's deviation common to all their tasks.
     #[arg(long, default_value_t = 0.7)]
     pub shared: f64,
+    /// Cross-training in the simulated people of every condition, in [0, 1]
+    /// (the share of practice at other tasks that counts toward a task); the
+    /// scheduler's model is told it.
+    #[arg(long, default_value_t = 0.0)]
+    pub transfer: f64,
     /// Skip the re-planning condition (the slowest).
     #[arg(long)]
     pub no_replan: bool,
@@ -656,6 +661,11 @@ pub struct SessionOptions {
     /// or `none` (each task learned on its own).
     #[arg(long, default_value = "generator")]
     pub person_effect: String,
+    /// The diversity weight of the exploring rounds of explore-exploit and
+    /// annealed, in the paper's units (scaled by the first round's makespan
+    /// over 360 s); 0 exploits.
+    #[arg(long, default_value_t = proficio::online::PAPER_LAMBDA)]
+    pub lambda: f64,
 }
 
 const SIMULATE_HELP: &str = "\
@@ -698,6 +708,16 @@ pub struct SimulateArgs {
     /// Share of a person's deviation common to all their tasks, in [0, 1].
     #[arg(long, default_value_t = 0.7)]
     pub shared: f64,
+    /// Cross-training in the simulated people, in [0, 1]: the share of a
+    /// person's practice at their other tasks that counts toward a task (the
+    /// curve is taken at own + TRANSFER x elsewhere repetitions).
+    #[arg(long, default_value_t = 0.0)]
+    pub transfer: f64,
+    /// The transfer the scheduler's model assumes, in [0, 1] [default: the
+    /// world's --transfer, as a pilot study of the same people would estimate
+    /// it]; `template` keeps the template's skills' own `transfer` fields.
+    #[arg(long)]
+    pub model_transfer: Option<String>,
     /// Re-plan within each round: when a job finishes more than one sd from its
     /// expected duration, the jobs not yet started are searched again from that
     /// moment, with started and finished ones pinned.

@@ -202,3 +202,13 @@ mod tests {
         assert!(chart.contains("200"));
     }
 }
+
+/// The jobs exploring moved, each with the agent that now does it:
+/// `build-car#1 -> sam, build-boat#1 -> alex`.
+pub fn moves_text(moves: &[(String, String)]) -> String {
+    moves
+        .iter()
+        .map(|(job, agent)| format!("{job} -> {agent}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}

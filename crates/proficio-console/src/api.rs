@@ -299,6 +299,9 @@ pub struct RoundView {
     pub round: u32,
     /// What the robot said.
     pub announcement: String,
+    /// The jobs exploring moved to another agent than the exploiting
+    /// schedule's (empty when the round exploited).
+    pub explored: Vec<String>,
     /// The schedule the round ran by.
     pub schedule: ScheduleFile,
     /// What it was expected to achieve.
@@ -319,6 +322,9 @@ pub struct SessionView {
     pub schedule: Option<ScheduleFile>,
     /// The open round's announcement (`null` when finished).
     pub announcement: Option<String>,
+    /// The jobs the open round's exploring moved (empty when it exploits or
+    /// the session is finished).
+    pub explored: Vec<String>,
     /// What the open round's schedule is expected to achieve.
     pub expected: Option<Expected>,
     /// Every finished round.
@@ -333,6 +339,7 @@ impl SessionView {
             summary: SessionSummary::of(stored),
             schedule: open.map(|r| r.schedule.clone()),
             announcement: open.map(|r| r.announcement.clone()),
+            explored: open.map(|r| r.explored.clone()).unwrap_or_default(),
             expected: open.map(|r| r.expected.clone()),
             history: session
                 .history()
@@ -341,6 +348,7 @@ impl SessionView {
                     Some(RoundView {
                         round: r.round,
                         announcement: r.announcement.clone(),
+                        explored: r.explored.clone(),
                         schedule: r.schedule.clone(),
                         expected: r.expected.clone(),
                         times: r.times.clone()?,

@@ -426,11 +426,12 @@ fn session_html(
         Some(open) => {
             let _ = write!(
                 body,
-                "<h2>Round {} of {}</h2><p class=\"announcement\">{}</p>\
+                "<h2>Round {} of {}</h2><p class=\"announcement\">{}</p>{}\
                  <p>Expected makespan {:.0} s.</p>{}",
                 open.round,
                 summary.rounds,
                 escape(&open.announcement),
+                moved_paragraph(&open.explored_moves()),
                 open.expected.makespan,
                 gantt_svg(session)
             );
@@ -494,21 +495,48 @@ fn session_html(
     let finished: Vec<_> = session
         .history()
         .iter()
-        .filter_map(|r| Some((r.round, r.makespan?, r.expected.makespan)))
+        .filter_map(|r| Some((r, r.makespan?)))
         .collect();
     if !finished.is_empty() {
         body.push_str(
-            "<h2>Rounds</h2><table><tr><th>round</th><th>makespan (s)</th><th>expected (s)</th></tr>",
+            "<h2>Rounds</h2><table><tr><th>round</th><th>makespan (s)</th><th>expected (s)</th>\
+             <th>moved by exploring</th></tr>",
         );
-        for (round, makespan, expected) in finished {
+        for (round, makespan) in finished {
+            let moved = round
+                .explored_moves()
+                .iter()
+                .map(|(job, agent)| format!("{} to {}", escape(job), escape(agent)))
+                .collect::<Vec<_>>()
+                .join(", ");
             let _ = write!(
                 body,
-                "<tr><td>{round}</td><td>{makespan:.1}</td><td>{expected:.1}</td></tr>"
+                "<tr><td>{}</td><td>{makespan:.1}</td><td>{:.1}</td><td>{}</td></tr>",
+                round.round,
+                round.expected.makespan,
+                if moved.is_empty() { "none".into() } else { moved }
             );
         }
         body.push_str("</table>");
     }
     page(&title, &body)
+}
+
+/// The round page's line on what exploring moved: the jobs given to another
+/// agent than the exploiting schedule would, each with that agent (nothing
+/// when the round exploits).
+fn moved_paragraph(moves: &[(String, String)]) -> String {
+    if moves.is_empty() {
+        return String::new();
+    }
+    let items: Vec<String> = moves
+        .iter()
+        .map(|(job, agent)| format!("<b>{}</b> to {}", escape(job), escape(agent)))
+        .collect();
+    format!(
+        "<p class=\"moved\">Moved by exploring: {}.</p>",
+        items.join(", ")
+    )
 }
 
 fn load_by_path(path: Result<Path<String>, PathRejection>) -> Result<i64, ApiError> {

@@ -604,6 +604,7 @@ fn session_config(
             time_limit,
             estimator: estimator_of(estimator)?.as_str().into(),
             person_effect,
+            ..Settings::default()
         },
     })
 }
@@ -834,7 +835,7 @@ impl Session {
 /// A simulated session as `proficio simulate --json` prints it: a team drawn
 /// around the problem's priors performs every round.
 #[pyfunction]
-#[pyo3(signature = (problem, strategy = "exploit", rounds = 5, seed = 0, generations = DEFAULT_GENERATIONS, population = DEFAULT_POPULATION, time_limit = None, estimator = "posterior", person_effect = "generator", spread = 1.0, shared = 0.7, replan = false))]
+#[pyo3(signature = (problem, strategy = "exploit", rounds = 5, seed = 0, generations = DEFAULT_GENERATIONS, population = DEFAULT_POPULATION, time_limit = None, estimator = "posterior", person_effect = "generator", spread = 1.0, shared = 0.7, replan = false, transfer = 0.0, model_transfer = None))]
 fn simulate(
     py: Python<'_>,
     problem: &Problem,
@@ -849,6 +850,8 @@ fn simulate(
     spread: f64,
     shared: f64,
     replan: bool,
+    transfer: f64,
+    model_transfer: Option<f64>,
 ) -> PyResult<Py<PyAny>> {
     if !(spread.is_finite() && spread >= 0.0) {
         return Err(input_error(format!(
@@ -860,6 +863,9 @@ fn simulate(
             "shared must lie in [0, 1], found {shared}"
         )));
     }
+    check_transfer("transfer", transfer)?;
+    let model_transfer = model_transfer.unwrap_or(transfer);
+    check_transfer("model_transfer", model_transfer)?;
     let session = session_config(
         strategy_of(strategy)?,
         rounds,
@@ -873,14 +879,30 @@ fn simulate(
     )?;
     let config = SimulationConfig {
         session,
-        team: TeamConfig { spread, shared },
+        team: TeamConfig {
+            spread,
+            shared,
+            transfer,
+        },
         replan,
+        model_transfer: Some(model_transfer),
     };
     let template = &problem.file;
     let trace = py
         .detach(|| simulate_session(template, &config, seed))
         .map_err(located(problem.origin.as_deref()))?;
     to_python(py, &trace)
+}
+
+/// The command line's check of a transfer share.
+fn check_transfer(name: &str, transfer: f64) -> PyResult<()> {
+    if (0.0..=1.0).contains(&transfer) {
+        Ok(())
+    } else {
+        Err(input_error(format!(
+            "{name} must lie in [0, 1], found {transfer}"
+        )))
+    }
 }
 
 /// A simulated team: hidden learning curves drawn around each skill's prior
@@ -895,9 +917,21 @@ struct SimulatedTeam {
 impl SimulatedTeam {
     /// Draws the team of `problem` from `seed`.
     #[new]
-    #[pyo3(signature = (problem, seed = 0, spread = 1.0, shared = 0.7))]
-    fn new(problem: &Problem, seed: u64, spread: f64, shared: f64) -> PyResult<SimulatedTeam> {
-        let team = Team::draw(&problem.file, &TeamConfig { spread, shared }, seed)
+    #[pyo3(signature = (problem, seed = 0, spread = 1.0, shared = 0.7, transfer = 0.0))]
+    fn new(
+        problem: &Problem,
+        seed: u64,
+        spread: f64,
+        shared: f64,
+        transfer: f64,
+    ) -> PyResult<SimulatedTeam> {
+        check_transfer("transfer", transfer)?;
+        let config = TeamConfig {
+            spread,
+            shared,
+            transfer,
+        };
+        let team = Team::draw(&problem.file, &config, seed)
             .map_err(located(problem.origin.as_deref()))?;
         Ok(SimulatedTeam {
             team,

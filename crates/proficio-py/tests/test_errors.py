@@ -109,6 +109,8 @@ def test_options_out_of_range_are_input_errors():
         (lambda: proficio.Session(problem, strategy="greedy"), "unknown strategy `greedy`"),
         (lambda: proficio.Session(problem, rounds=0), "rounds must be at least 1"),
         (lambda: proficio.simulate(problem, shared=2.0), "shared must lie in [0, 1]"),
+        (lambda: proficio.simulate(problem, transfer=-0.1), "transfer must lie in [0, 1]"),
+        (lambda: proficio.SimulatedTeam(problem, transfer=1.5), "transfer must lie in [0, 1]"),
         (lambda: proficio.generate(jobs=0), "jobs"),
     ]
     for call, message in cases:

@@ -84,6 +84,22 @@ def test_simulate_is_the_cli_trace(cli, examples):
         "--rounds", 3, "--seed", 5, "--generations", 30,
     )
     assert ours == theirs
+    # Exploring moved jobs, and the trace says which.
+    assert any(r["explored"] for r in ours["rounds"][1:])
+
+
+def test_simulate_with_transfer_is_the_cli_trace(cli, examples):
+    problem = proficio.Problem.from_file(str(examples / "lego-cell.json"))
+    ours = proficio.simulate(
+        problem, strategy="explore-exploit", rounds=3, seed=2, generations=30, transfer=0.5
+    )
+    theirs = cli_json(
+        cli, "simulate", examples / "lego-cell.json", "--json", "--strategy", "explore-exploit",
+        "--rounds", 3, "--seed", 2, "--generations", 30, "--transfer", 0.5,
+    )
+    assert ours == theirs
+    # The scheduler's model was told the world's transfer.
+    assert all(s.get("transfer") == 0.5 for s in ours["rounds"][0]["skills"] if s["agent"] != "sawyer")
 
 
 def test_prior_and_generate_are_the_cli_outputs(cli, examples):

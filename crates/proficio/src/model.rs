@@ -51,25 +51,67 @@ impl LearningCurve {
     }
 }
 
+/// The practice that counts toward a task under cross-training transfer:
+/// `own + transfer * elsewhere`, where `own` is the agent's completed
+/// repetitions of the task, `elsewhere` those of all their other tasks, and
+/// `transfer` the share of practice elsewhere that counts (0: the paper's
+/// curves, one per task, learned only by doing the task).
+///
+/// This is the transfer-of-learning form of the cross-training literature,
+/// which counts experience on other, similar work at a discount (Jaber, Kher
+/// and Davis, "Countering forgetting through training and deployment", Int.
+/// J. Production Economics 85, 2003), and the mechanism the source paper
+/// gives for its H1: exposure to other tasks makes a person better at the
+/// work as a whole. The simulated world (`online::team`) and the scheduler's
+/// model (every expected duration, `Plan`) use this one function.
+#[inline]
+pub fn effective_practice(own: f64, elsewhere: f64, transfer: f64) -> f64 {
+    // Exactly `own` without transfer, so that transfer 0 changes no bit.
+    if transfer == 0.0 {
+        own
+    } else {
+        own + transfer * elsewhere
+    }
+}
+
 /// What an agent knows of a task: its curve, the noise around it, its practice.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Skill {
-    /// The expected duration as a function of practice.
+    /// The expected duration as a function of (effective) practice.
     pub curve: LearningCurve,
     /// Standard deviation of a duration around the curve, seconds.
     pub sd: f64,
     /// Repetitions completed before this schedule starts.
     pub practice: u32,
+    /// The share of the agent's practice at their other tasks that counts
+    /// toward this one ([`effective_practice`]; the skill entry's optional
+    /// `transfer`, default 0).
+    pub transfer: f64,
+    /// Repetitions the agent completed at their other tasks before this
+    /// schedule starts (the sum of their other skills' `practice`).
+    pub elsewhere: u32,
     /// Fields of the skill entry that belong to learning models, kept verbatim.
     pub extra: BTreeMap<String, serde_json::Value>,
 }
 
 impl Skill {
-    /// Expected duration of the agent's repetition number `practice + n`.
+    /// Expected duration of the agent's repetition number `practice + n`, with
+    /// no other work done in this schedule before it.
     #[inline]
     pub fn mean_of_repetition(&self, n: u32) -> f64 {
-        self.curve
-            .mean_after(f64::from(self.practice) + f64::from(n))
+        self.mean_after_jobs(n, 0)
+    }
+
+    /// Expected duration of the agent's next job of the task after `same`
+    /// earlier jobs of this task and `other` of other tasks in this schedule:
+    /// the curve at the [`effective_practice`].
+    #[inline]
+    pub fn mean_after_jobs(&self, same: u32, other: u32) -> f64 {
+        self.curve.mean_after(effective_practice(
+            f64::from(self.practice) + f64::from(same),
+            f64::from(self.elsewhere) + f64::from(other),
+            self.transfer,
+        ))
     }
 }
 
@@ -118,6 +160,10 @@ pub enum Deadline {
     },
 }
 
+/// The skill entry's optional field with the share of practice elsewhere that
+/// counts toward the task ([`effective_practice`]).
+pub const TRANSFER_FIELD: &str = "transfer";
+
 /// Repetitions per skill whose expected durations [`Problem`] keeps in a
 /// table: enough for any schedule of a task with up to this many jobs, and
 /// memory at most `8 * limit` bytes per skill on larger problems.
@@ -137,6 +183,9 @@ pub struct Problem {
     /// search builds needs these means, and an `exp` per job and candidate
     /// was a tenth of its cost; the table holds the same numbers, to the bit.
     repetition_means: Vec<Box<[f64]>>,
+    /// Whether some skill has a positive transfer (otherwise every job's mean
+    /// is its repetition's, from the table).
+    any_transfer: bool,
     jobs: Vec<Job>,
     precedences: Vec<Precedence>,
     deadlines: Vec<Deadline>,
@@ -195,7 +244,16 @@ impl Problem {
         let n_tasks = tasks.len();
         let mut skills: Vec<Option<Skill>> = vec![None; agents.len() * n_tasks];
         let mut skilled: Vec<Vec<AgentId>> = vec![Vec::new(); n_tasks];
-        for (agent, task, skill) in skill_entries {
+        // Each agent's practice at all their tasks, for each skill's practice elsewhere.
+        let mut total_practice = vec![0u64; agents.len()];
+        for (agent, _, skill) in &skill_entries {
+            total_practice[agent.index()] += u64::from(skill.practice);
+        }
+        let mut any_transfer = false;
+        for (agent, task, mut skill) in skill_entries {
+            let elsewhere = total_practice[agent.index()] - u64::from(skill.practice);
+            skill.elsewhere = u32::try_from(elsewhere).unwrap_or(u32::MAX);
+            any_transfer |= skill.transfer > 0.0;
             skills[agent.index() * n_tasks + task.index()] = Some(skill);
             skilled[task.index()].push(agent);
         }
@@ -246,6 +304,7 @@ impl Problem {
             tasks,
             skills,
             repetition_means,
+            any_transfer,
             jobs,
             precedences,
             deadlines,
@@ -389,6 +448,28 @@ impl Problem {
         )
     }
 
+    /// The expected duration of `agent`'s next job of `task` after `same`
+    /// earlier jobs of the task and `other` of other tasks in this schedule
+    /// ([`Skill::mean_after_jobs`]); the table of [`Problem::repetition_mean`]
+    /// whenever practice elsewhere cannot matter. `None` without the skill.
+    #[inline]
+    pub fn job_mean(&self, agent: AgentId, task: TaskId, same: u32, other: u32) -> Option<f64> {
+        if !self.any_transfer || other == 0 {
+            return self.repetition_mean(agent, task, same);
+        }
+        let skill = self.skill(agent, task)?;
+        if skill.transfer == 0.0 {
+            self.repetition_mean(agent, task, same)
+        } else {
+            Some(skill.mean_after_jobs(same, other))
+        }
+    }
+
+    /// Whether some skill counts practice at other tasks (a positive `transfer`).
+    pub fn has_transfer(&self) -> bool {
+        self.any_transfer
+    }
+
     /// The agent's skill at the task, if it has one.
     #[inline]
     pub fn skill(&self, agent: AgentId, task: TaskId) -> Option<&Skill> {
@@ -488,10 +569,31 @@ fn validate_skill(place: &str, entry: &SkillEntry) -> Result<Skill, InputError> 
             ),
         });
     }
+    let transfer = match entry.extra.get(TRANSFER_FIELD) {
+        None => 0.0,
+        Some(value) => match value.as_f64() {
+            Some(t) if (0.0..=1.0).contains(&t) => t,
+            Some(t) => {
+                return Err(InputError::OutOfRange {
+                    place: format!("{place}.{TRANSFER_FIELD}"),
+                    value: t,
+                    expected: "a share of practice elsewhere in [0, 1]".into(),
+                });
+            }
+            None => {
+                return Err(InputError::Shape {
+                    place: format!("{place}.{TRANSFER_FIELD}"),
+                    message: format!("expected a number in [0, 1], found {value}"),
+                });
+            }
+        },
+    };
     Ok(Skill {
         curve: LearningCurve { c, k, beta },
         sd,
         practice: entry.practice,
+        transfer,
+        elsewhere: 0,
         extra: entry.extra.clone(),
     })
 }

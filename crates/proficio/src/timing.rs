@@ -107,6 +107,9 @@ impl Tally {
 #[derive(Clone, Debug, Default)]
 struct PlanScratch {
     repetition_in_list: Vec<u32>,
+    /// Earlier jobs of other tasks in the job's agent's list (practice
+    /// elsewhere, for skills with transfer).
+    other_in_list: Vec<u32>,
     agent_previous_of_job: Vec<u32>,
     done_per_task: Vec<Tally>,
     list_epoch: u64,
@@ -141,6 +144,8 @@ impl Plan {
         // the number of earlier jobs of the same task in the agent's list.
         scratch.repetition_in_list.clear();
         scratch.repetition_in_list.resize(n, 0);
+        scratch.other_in_list.clear();
+        scratch.other_in_list.resize(n, 0);
         scratch.agent_previous_of_job.clear();
         scratch.agent_previous_of_job.resize(n, NO_SLOT);
         scratch
@@ -150,8 +155,9 @@ impl Plan {
             scratch.list_epoch += 1;
             for (i, &job) in list.iter().enumerate() {
                 let task = problem.job(job).task.index();
-                scratch.repetition_in_list[job.index()] =
-                    scratch.done_per_task[task].next(scratch.list_epoch);
+                let same = scratch.done_per_task[task].next(scratch.list_epoch);
+                scratch.repetition_in_list[job.index()] = same;
+                scratch.other_in_list[job.index()] = i as u32 - same;
                 if i > 0 {
                     scratch.agent_previous_of_job[job.index()] =
                         self.slot_of_job[list[i - 1].index()];
@@ -188,7 +194,12 @@ impl Plan {
             self.pred_start.push(self.pred_slot.len() as u32);
             self.mean.push(
                 problem
-                    .repetition_mean(agent, spec.task, n_before)
+                    .job_mean(
+                        agent,
+                        spec.task,
+                        n_before,
+                        scratch.other_in_list[job.index()],
+                    )
                     .expect("a valid schedule assigns jobs to skilled agents"),
             );
             self.sd.push(skill.sd);

@@ -35,6 +35,7 @@ fn simulation(strategy: Strategy, team: TeamConfig) -> SimulationConfig {
         session: config(strategy, 5, 0),
         team,
         replan: false,
+        model_transfer: None,
     }
 }
 
@@ -109,15 +110,13 @@ fn announcements_follow_the_study() {
         1,
     )
     .unwrap();
-    let said: Vec<&str> = trace
-        .rounds
-        .iter()
-        .map(|r| r.announcement.as_str())
-        .collect();
-    assert_eq!(
-        said,
-        [OPENING, EXPLORING, EXPLORING, EXPLOITING, EXPLOITING]
-    );
+    assert_eq!(trace.rounds[0].announcement, OPENING);
+    // Annealed weighs diversity in the first half only; the second half exploits.
+    let lambdas: Vec<bool> = trace.rounds.iter().map(|r| r.lambda > 0.0).collect();
+    assert_eq!(lambdas, [false, true, true, false, false]);
+    for r in &trace.rounds[3..] {
+        assert!(r.explored.is_empty() && r.announcement == EXPLOITING);
+    }
     let exploit = simulate(
         &lego(),
         &simulation(Strategy::Exploit, TeamConfig::default()),
@@ -388,6 +387,7 @@ fn with_identical_people_exploring_costs_no_more_than_noise() {
     let team = TeamConfig {
         spread: 0.0,
         shared: 0.7,
+        transfer: 0.0,
     };
     let mean_makespan = |strategy: Strategy, seed: u64| {
         let trace = simulate(&template, &simulation(strategy, team), seed).unwrap();
@@ -444,6 +444,7 @@ fn the_study_is_the_same_on_one_thread_and_on_two() {
             ..Settings::default()
         },
         replan: true,
+        model_transfer: None,
         seed: 3,
     };
     let run = |threads: usize| {

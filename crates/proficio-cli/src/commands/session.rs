@@ -18,7 +18,7 @@ use crate::commands::print_json;
 use crate::commands::show::terminal_width;
 use crate::failure::{Failure, display_name};
 use crate::input::{check_stdin_once, in_file, read_text};
-use crate::render::{num, schedule_gantt, table};
+use crate::render::{moves_text, num, schedule_gantt, table};
 
 /// Runs a session subcommand.
 pub fn run(command: &SessionCommand) -> Result<(), Failure> {
@@ -57,6 +57,12 @@ pub fn config(options: &SessionOptions, name: Option<String>) -> Result<SessionC
             "--time-limit must be a positive number of seconds, found {t}"
         )));
     }
+    if !(options.lambda.is_finite() && options.lambda >= 0.0) {
+        return Err(Failure::Usage(format!(
+            "--lambda must be a finite weight >= 0 (the paper's is 50), found {}",
+            options.lambda
+        )));
+    }
     Ok(SessionConfig {
         strategy: options.strategy.strategy(),
         rounds: options.rounds,
@@ -68,6 +74,7 @@ pub fn config(options: &SessionOptions, name: Option<String>) -> Result<SessionC
             time_limit: options.time_limit,
             estimator: estimator(options.estimator).as_str().into(),
             person_effect: person_effect(&options.person_effect)?,
+            lambda: options.lambda,
         },
     })
 }
@@ -137,11 +144,20 @@ fn record(args: &SessionRecordArgs) -> Result<(), Failure> {
         recorded.expected.makespan
     )?;
     match session.current() {
-        Some(next) => writeln!(
-            err,
-            " Round {}: \"{}\" Expected makespan {:.1} s.",
-            next.round, next.announcement, next.expected.makespan
-        )?,
+        Some(next) => {
+            writeln!(
+                err,
+                " Round {}: \"{}\" Expected makespan {:.1} s.",
+                next.round, next.announcement, next.expected.makespan
+            )?;
+            if !next.explored.is_empty() {
+                writeln!(
+                    err,
+                    "proficio: moved by exploring: {}.",
+                    moves_text(&next.explored_moves())
+                )?;
+            }
+        }
         None => writeln!(err, " The session is finished.")?,
     }
     Ok(())
@@ -183,6 +199,7 @@ fn show(args: &SessionShowArgs) -> Result<(), Failure> {
     let mut rounds = table(&[
         "round",
         "mode",
+        "jobs moved",
         "lambda",
         "expected makespan",
         "observed makespan",
@@ -191,6 +208,7 @@ fn show(args: &SessionShowArgs) -> Result<(), Failure> {
         rounds.add_row(vec![
             num(round.round),
             Cell::new(if round.explore { "explore" } else { "exploit" }),
+            num(round.explored.len()),
             num(format!("{:.1}", round.lambda)),
             num(format!("{:.1}", round.expected.makespan)),
             num(round
@@ -211,11 +229,19 @@ fn show(args: &SessionShowArgs) -> Result<(), Failure> {
     let timing = plan.expected_timing();
     writeln!(
         out,
-        "\nRound {} of {}. Robot: \"{}\"\n",
+        "\nRound {} of {}. Robot: \"{}\"",
         open.round,
         session.rounds(),
         open.announcement
     )?;
+    if !open.explored.is_empty() {
+        writeln!(
+            out,
+            "Moved by exploring (to another agent than the exploiting schedule's): {}",
+            moves_text(&open.explored_moves())
+        )?;
+    }
+    writeln!(out)?;
     write!(
         out,
         "{}",

@@ -13,7 +13,7 @@ use crate::commands::session::{config, load_template};
 use crate::commands::show::terminal_width;
 use crate::failure::Failure;
 use crate::input::in_file;
-use crate::render::{num, schedule_gantt, table};
+use crate::render::{moves_text, num, schedule_gantt, table};
 
 /// Runs the simulation and prints the report (or the trace).
 pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
@@ -29,6 +29,24 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
             args.shared
         )));
     }
+    if !(0.0..=1.0).contains(&args.transfer) {
+        return Err(Failure::Usage(format!(
+            "--transfer must lie in [0, 1], found {}",
+            args.transfer
+        )));
+    }
+    let model_transfer = match args.model_transfer.as_deref() {
+        None => Some(args.transfer),
+        Some("template") => None,
+        Some(text) => match text.parse::<f64>() {
+            Ok(t) if (0.0..=1.0).contains(&t) => Some(t),
+            _ => {
+                return Err(Failure::Usage(format!(
+                    "--model-transfer must be a share in [0, 1] or `template`, found `{text}`"
+                )));
+            }
+        },
+    };
     let session = config(&args.session, None)?;
     let template = load_template(&args.problem)?;
     let simulation = SimulationConfig {
@@ -36,8 +54,10 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         team: TeamConfig {
             spread: args.spread,
             shared: args.shared,
+            transfer: args.transfer,
         },
         replan: args.replan,
+        model_transfer,
     };
     let trace =
         simulate(&template, &simulation, args.session.seed).map_err(in_file(&args.problem))?;
@@ -50,12 +70,20 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     writeln!(
         out,
         "Simulated session: {} rounds, strategy {}, seed {}; people differ by {} x the prior's \
-         spread, {:.0}% of it shared across tasks.",
+         spread, {:.0}% of it shared across tasks{}.",
         trace.rounds.len(),
         trace.strategy,
         trace.seed,
         args.spread,
-        100.0 * args.shared
+        100.0 * args.shared,
+        if args.transfer > 0.0 {
+            format!(
+                "; {:.0}% of practice at other tasks counts toward a task",
+                100.0 * args.transfer
+            )
+        } else {
+            String::new()
+        }
     )?;
     let mut before: Vec<SkillEntry> = template.skills.clone();
     for round in &trace.rounds {
@@ -69,9 +97,15 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
             round.round,
             trace.rounds.len(),
             if round.explore {
-                "exploring"
+                format!(
+                    "exploring: {} job{} moved",
+                    round.explored.len(),
+                    if round.explored.len() == 1 { "" } else { "s" }
+                )
+            } else if round.lambda > 0.0 {
+                "exploiting: nothing moved".into()
             } else {
-                "exploiting"
+                "exploiting".into()
             },
             if round.lambda > 0.0 {
                 format!(", lambda {:.1}", round.lambda)
@@ -79,7 +113,15 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
                 String::new()
             }
         )?;
-        writeln!(out, "Robot: \"{}\"\n", round.announcement)?;
+        writeln!(out, "Robot: \"{}\"", round.announcement)?;
+        if !round.explored.is_empty() {
+            writeln!(
+                out,
+                "Moved by exploring (to another agent than the exploiting schedule's): {}",
+                moves_text(&trace.session.history()[round.round as usize - 1].explored_moves())
+            )?;
+        }
+        writeln!(out)?;
         write!(
             out,
             "{}",
@@ -99,11 +141,18 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         writeln!(out, "{}", estimate_moves(&template, &before, round)?)?;
         before = round.skills.clone();
     }
-    let mut summary = table(&["round", "mode", "expected makespan", "observed makespan"]);
+    let mut summary = table(&[
+        "round",
+        "mode",
+        "jobs moved",
+        "expected makespan",
+        "observed makespan",
+    ]);
     for round in &trace.rounds {
         summary.add_row(vec![
             num(round.round),
             Cell::new(if round.explore { "explore" } else { "exploit" }),
+            num(round.explored.len()),
             num(format!("{:.1}", round.expected_makespan)),
             num(format!("{:.1}", round.makespan)),
         ]);
@@ -172,9 +221,13 @@ fn estimate_moves(
         "estimate before",
         "estimate now",
     ]);
-    let next = |s: &SkillEntry| s.c + s.k * (-s.beta * f64::from(s.practice)).exp();
+    // The curve at the practice that counts now (with transfer, practice elsewhere too).
+    let next = |skills: &[SkillEntry], i: usize| {
+        let s = &skills[i];
+        s.c + s.k * (-s.beta * proficio::learning::effective_practice_of(skills, i)).exp()
+    };
     let mut rows = 0;
-    for skill in &round.skills {
+    for (i, skill) in round.skills.iter().enumerate() {
         if !humans.contains(&skill.agent.as_str()) {
             continue;
         }
@@ -189,14 +242,14 @@ fn estimate_moves(
         }
         let (old, old_sd) = before
             .iter()
-            .find(|s| s.agent == skill.agent && s.task == skill.task)
-            .map_or((f64::NAN, f64::NAN), |s| (next(s), s.sd));
+            .position(|s| s.agent == skill.agent && s.task == skill.task)
+            .map_or((f64::NAN, f64::NAN), |j| (next(before, j), before[j].sd));
         t.add_row(vec![
             Cell::new(&skill.agent),
             Cell::new(&skill.task),
             num(times.join(", ")),
             num(format!("{old:.1} ±{old_sd:.1}")),
-            num(format!("{:.1} ±{:.1}", next(skill), skill.sd)),
+            num(format!("{:.1} ±{:.1}", next(&round.skills, i), skill.sd)),
         ]);
         rows += 1;
     }
@@ -206,3 +259,4 @@ fn estimate_moves(
         format!("How the estimates moved (expected duration of the next repetition, s):\n{t}")
     })
 }
+

@@ -96,7 +96,12 @@ class Session:
 
 class SimulatedTeam:
     def __init__(
-        self, problem: Problem, seed: int = 0, spread: float = 1.0, shared: float = 0.7
+        self,
+        problem: Problem,
+        seed: int = 0,
+        spread: float = 1.0,
+        shared: float = 0.7,
+        transfer: float = 0.0,
     ) -> None: ...
     def perform(self, session: Session) -> Observations: ...
     def true_makespan(self, session: Session) -> float: ...
@@ -162,5 +167,7 @@ def simulate(
     spread: float = 1.0,
     shared: float = 0.7,
     replan: bool = False,
+    transfer: float = 0.0,
+    model_transfer: Optional[float] = None,
 ) -> dict[str, Any]: ...
 def strategies() -> list[str]: ...

@@ -209,6 +209,14 @@ pub fn skill_from_prior(
 /// `sd` are rewritten by the chosen estimator. Skills without a learning state
 /// start from [`SkillState::default_for`]. Unobserved skills are unchanged.
 ///
+/// A skill with a `transfer` share (cross-training,
+/// [`crate::model::effective_practice`]) counts the agent's practice at their
+/// other tasks: each observation is recorded at the effective practice
+/// `own + transfer * elsewhere` it was done at (the agent's earlier
+/// observations in this batch included), and the curve is written for the
+/// next repetition at the effective practice after the batch, so that the
+/// skill's curve reads as the model's ([`crate::model::Skill::mean_of_repetition`]).
+///
 /// `file` is the problem as read and `problem` its validated form; the
 /// observations must have been validated against it. Errors name a skill's
 /// learning field that is malformed.
@@ -233,6 +241,13 @@ pub fn update(
     // Touched skills in order of first observation: (index, state, observations).
     let mut touched: Vec<(usize, SkillState, u32)> = Vec::new();
     let mut slot: HashMap<usize, usize> = HashMap::new();
+    // Each agent's practice at all their tasks before the batch, and their
+    // observations so far in it.
+    let mut total_before: HashMap<&str, u64> = HashMap::new();
+    for entry in &file.skills {
+        *total_before.entry(entry.agent.as_str()).or_insert(0) += u64::from(entry.practice);
+    }
+    let mut seen: HashMap<&str, u64> = HashMap::new();
     for (n, o) in observations.iter().enumerate() {
         let agent = &problem.agent(o.agent).name;
         let task = &problem.task(o.task).name;
@@ -257,14 +272,36 @@ pub fn update(
             }
         };
         let (_, state, count) = &mut touched[t];
-        let p = f64::from(entry.practice) + f64::from(*count);
+        let own = f64::from(entry.practice) + f64::from(*count);
+        let transfer = problem.skill(o.agent, o.task).map_or(0.0, |s| s.transfer);
+        let agent_seen = seen.entry(entry.agent.as_str()).or_insert(0);
+        let elsewhere = total_before.get(entry.agent.as_str()).copied().unwrap_or(0) + *agent_seen
+            - u64::from(entry.practice)
+            - u64::from(*count);
+        *agent_seen += 1;
+        let p = crate::model::effective_practice(own, elsewhere as f64, transfer);
         state.observe(p, o.duration, &config.kalman);
         *count = count.checked_add(1).ok_or_else(|| InputError::Invalid {
             place: format!("observations[{n}]"),
             message: "too many observations of one skill".into(),
         })?;
     }
+    // The agents' practice after the batch, for each skill's practice elsewhere.
+    let mut total_after: HashMap<String, u64> = HashMap::new();
+    for entry in &file.skills {
+        *total_after.entry(entry.agent.clone()).or_insert(0) += u64::from(entry.practice);
+    }
+    for (agent, n) in &seen {
+        *total_after.entry((*agent).to_string()).or_insert(0) += n;
+    }
     for (i, state, count) in touched {
+        let transfer = {
+            let e = &file.skills[i];
+            match (problem.agent_by_name(&e.agent), problem.task_by_name(&e.task)) {
+                (Some(a), Some(t)) => problem.skill(a, t).map_or(0.0, |s| s.transfer),
+                _ => 0.0,
+            }
+        };
         let entry = &mut out.skills[i];
         entry.practice =
             entry
@@ -275,11 +312,14 @@ pub fn update(
                     value: f64::from(entry.practice),
                     expected: "practice plus the observations must fit in 32 bits".into(),
                 })?;
-        let estimate = state.estimate(
-            config.estimator,
+        let elsewhere = total_after.get(&entry.agent).copied().unwrap_or(0)
+            - u64::from(entry.practice);
+        let p = crate::model::effective_practice(
             f64::from(entry.practice),
-            &config.posterior,
+            elsewhere as f64,
+            transfer,
         );
+        let estimate = state.estimate(config.estimator, p, &config.posterior);
         entry.c = estimate.theta[0];
         entry.k = estimate.theta[1];
         entry.beta = estimate.theta[2];
@@ -295,4 +335,25 @@ pub fn update(
         }
     }
     Ok(out)
+}
+
+/// The practice that counts toward skill `i` of `skills` now
+/// ([`crate::model::effective_practice`]): its own `practice` plus its
+/// `transfer` share (the entry's optional field, 0 without it) of the
+/// agent's practice at their other skills. What an estimate for the next
+/// repetition is written at.
+pub fn effective_practice_of(skills: &[SkillEntry], i: usize) -> f64 {
+    let entry = &skills[i];
+    let transfer = entry
+        .extra
+        .get(crate::model::TRANSFER_FIELD)
+        .and_then(serde_json::Value::as_f64)
+        .unwrap_or(0.0);
+    let elsewhere: u64 = skills
+        .iter()
+        .enumerate()
+        .filter(|&(j, s)| j != i && s.agent == entry.agent)
+        .map(|(_, s)| u64::from(s.practice))
+        .sum();
+    crate::model::effective_practice(f64::from(entry.practice), elsewhere as f64, transfer)
 }

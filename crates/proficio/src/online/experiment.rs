@@ -73,13 +73,20 @@ pub fn pilot_person_effect(
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x9170_7000_0000_0003);
     let mut csv = String::from("person,task,repetition,duration\n");
     for a in &pilot.agents {
-        for s in &skills {
+        for (done, s) in skills.iter().enumerate() {
             let truth = people
                 .skill(&a.id, &s.task)
                 .expect("drawn for every pilot skill");
+            // Each pilot person does the tasks one after another, so with
+            // transfer the later tasks start from practice elsewhere.
+            let elsewhere = f64::from(PILOT_REPETITIONS) * done as f64;
             for r in 0..PILOT_REPETITIONS {
                 let z: f64 = StandardNormal.sample(&mut rng);
-                let mean = truth.mean_after(f64::from(r));
+                let mean = truth.mean_after(crate::model::effective_practice(
+                    f64::from(r),
+                    elsewhere,
+                    team.transfer,
+                ));
                 let d = (mean + truth.sd * z).max(0.01 * mean);
                 let _ = writeln!(csv, "{},{},{r},{d}", a.id, s.task);
             }
@@ -107,6 +114,9 @@ pub struct StudyDesign {
     pub settings: Settings,
     /// Whether rounds are re-planned while they run.
     pub replan: bool,
+    /// The cross-training transfer the scheduler's model assumes
+    /// ([`SimulationConfig::model_transfer`]).
+    pub model_transfer: Option<f64>,
     /// Base seed: session `i` uses team and session seed `seed + i`.
     pub seed: u64,
 }
@@ -126,6 +136,10 @@ pub struct StudySession {
     pub replans: Vec<u32>,
     /// Every first try of a task after other tasks.
     pub first_tries: Vec<FirstTry>,
+    /// The jobs that exploring moved in each round (the length of its `explored`).
+    pub moved: Vec<usize>,
+    /// The person-task pairs (human agents only) with at least one job in the session.
+    pub pairs_tried: usize,
     /// One row per job, in the study CSV's shape.
     pub rows: Vec<StudyRow>,
 }
@@ -161,6 +175,7 @@ pub fn run_study(
                 },
                 team: design.team,
                 replan: design.replan,
+                model_transfer: design.model_transfer,
             };
             let trace = simulate(template, &config, design.seed.wrapping_add(index as u64))?;
             let mut session = StudySession {
@@ -169,6 +184,8 @@ pub fn run_study(
                 makespans: trace.rounds.iter().map(|r| r.makespan).collect(),
                 true_makespans: trace.rounds.iter().map(|r| r.true_makespan).collect(),
                 replans: trace.rounds.iter().map(|r| r.replans).collect(),
+                moved: trace.rounds.iter().map(|r| r.explored.len()).collect(),
+                pairs_tried: pairs_tried(&trace),
                 first_tries: trace.first_tries,
                 rows: Vec::new(),
             };
@@ -193,4 +210,24 @@ pub fn run_study(
             Ok(session)
         })
         .collect()
+}
+
+/// The person-task pairs (human agents only) that did at least one job in a
+/// simulated session.
+pub fn pairs_tried(trace: &super::simulate::Trace) -> usize {
+    let problem = trace.session.problem();
+    let mut pairs: Vec<(&str, &str)> = trace
+        .rounds
+        .iter()
+        .flat_map(|r| r.observations.iter())
+        .filter(|o| {
+            problem
+                .agent_by_name(&o.agent)
+                .is_some_and(|a| problem.agent(a).kind == AgentKind::Human)
+        })
+        .map(|o| (o.agent.as_str(), o.task.as_str()))
+        .collect();
+    pairs.sort_unstable();
+    pairs.dedup();
+    pairs.len()
 }

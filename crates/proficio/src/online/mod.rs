@@ -20,5 +20,5 @@ pub mod team;
 
 pub use session::{RoundChoice, RoundEntry, Session, SessionConfig, SessionFile, Settings};
 pub use simulate::{SimulationConfig, Trace, simulate};
-pub use strategy::Strategy;
+pub use strategy::{PAPER_LAMBDA, Strategy};
 pub use team::{Team, TeamConfig};

@@ -25,7 +25,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::strategy::{Strategy, lambda_scale};
+use super::strategy::{PAPER_LAMBDA, Strategy, lambda_scale};
 use crate::Method;
 use crate::error::InputError;
 use crate::evaluation::{DeadlineAtRisk, EvaluateOptions, deadlines_at_risk, evaluate};
@@ -77,6 +77,19 @@ pub struct Settings {
     /// generator's; `{"share": [0, 0, 0]}` learns each task on its own.
     #[serde(default = "PersonEffect::generator_default")]
     pub person_effect: PersonEffect,
+    /// The diversity weight of the exploring rounds of `explore-exploit` and
+    /// `annealed`, in the paper's units (scaled by the session's
+    /// `lambda_scale`); the paper's is 50 ([`PAPER_LAMBDA`]).
+    #[serde(default = "default_lambda", skip_serializing_if = "is_paper_lambda")]
+    pub lambda: f64,
+}
+
+fn default_lambda() -> f64 {
+    PAPER_LAMBDA
+}
+
+fn is_paper_lambda(lambda: &f64) -> bool {
+    *lambda == PAPER_LAMBDA
 }
 
 fn is_zero(n: &u32) -> bool {
@@ -101,6 +114,7 @@ impl Default for Settings {
             time_limit: None,
             estimator: default_estimator(),
             person_effect: PersonEffect::generator_default(),
+            lambda: PAPER_LAMBDA,
         }
     }
 }
@@ -126,8 +140,14 @@ pub struct Expected {
 pub struct RoundEntry {
     /// The round, from 1.
     pub round: u32,
-    /// Whether the strategy explored in this round.
+    /// Whether the round explores: whether `explored` is not empty.
     pub explore: bool,
+    /// The jobs that the round's schedule gives to another agent than the
+    /// exploiting schedule for the same estimates would (`lambda = 0`, the same
+    /// search seed): what exploring moved. Empty when nothing moved, and then
+    /// the robot says the exploiting line whatever the strategy.
+    #[serde(default)]
+    pub explored: Vec<String>,
     /// The diversity weight of the round's search (0 when exploiting).
     pub lambda: f64,
     /// What the robot says about the schedule.
@@ -150,6 +170,26 @@ pub struct RoundEntry {
     /// recorded durations (absent until recorded).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub makespan: Option<f64>,
+}
+
+impl RoundEntry {
+    /// The jobs exploring moved, each with the agent that does it in the
+    /// round's schedule as first planned: `(job, agent)`, in `explored`'s order.
+    pub fn explored_moves(&self) -> Vec<(String, String)> {
+        let schedule = self.planned.as_ref().unwrap_or(&self.schedule);
+        self.explored
+            .iter()
+            .map(|job| {
+                let agent = schedule
+                    .agents
+                    .0
+                    .iter()
+                    .find(|(_, jobs)| jobs.contains(job))
+                    .map_or_else(String::new, |(agent, _)| agent.clone());
+                (job.clone(), agent)
+            })
+            .collect()
+    }
 }
 
 /// The session document (`FORMAT.md`, "Session file"): plain serde data.
@@ -271,6 +311,13 @@ fn check_settings(settings: &Settings) -> Result<Estimator, InputError> {
             place: "settings.time_limit".into(),
             value: t,
             expected: "a positive number of seconds".into(),
+        });
+    }
+    if !(settings.lambda.is_finite() && settings.lambda >= 0.0) {
+        return Err(InputError::OutOfRange {
+            place: "settings.lambda".into(),
+            value: settings.lambda,
+            expected: "a finite weight >= 0 (the paper's is 50)".into(),
         });
     }
     for (i, &share) in settings.person_effect.share.iter().enumerate() {
@@ -426,6 +473,15 @@ impl Session {
             }
             let schedule = Schedule::from_file(&template, &round.schedule)
                 .map_err(|e| nest(&format!("{place}.schedule"), e))?;
+            for (j, name) in round.explored.iter().enumerate() {
+                if template.job_by_name(name).is_none() {
+                    return Err(InputError::UnknownReference {
+                        place: format!("{place}.explored[{j}]"),
+                        what: "job",
+                        name: name.clone(),
+                    });
+                }
+            }
             match (&round.times, round.makespan) {
                 (Some(times), Some(makespan)) => {
                     let file = ObservationsFile {
@@ -658,8 +714,7 @@ impl Session {
             ));
         }
         let round = open.round;
-        let planned = Schedule::from_file(&self.problem, &open.schedule)?;
-        let (schedule, explore, lambda) = match choice {
+        let (schedule, lambda) = match choice {
             RoundChoice::Lambda(paper_lambda) => {
                 if !(paper_lambda.is_finite() && paper_lambda >= 0.0) {
                     return Err(InputError::OutOfRange {
@@ -670,32 +725,53 @@ impl Session {
                 }
                 let lambda = paper_lambda * self.file.lambda_scale;
                 let seed = round_seed(self.file.seed, round, SEARCH_SEED);
-                let schedule = search(&self.problem, lambda, &self.file.settings, seed);
-                (schedule, lambda > 0.0, lambda)
+                (search(&self.problem, lambda, &self.file.settings, seed), lambda)
             }
             RoundChoice::Schedule(file) => {
                 let schedule =
                     Schedule::from_file(&self.problem, &file).map_err(|e| nest("schedule", e))?;
-                let explore = (0..self.problem.jobs().len())
-                    .map(JobId::from_index)
-                    .any(|j| schedule.agent_of(j) != planned.agent_of(j));
-                (schedule, explore, 0.0)
+                (schedule, 0.0)
             }
         };
-        let entry = RoundEntry {
+        let exploit = self.exploiting_schedule(round);
+        let entry = self.round_entry(round, schedule, &exploit, lambda);
+        *self.file.history.last_mut().expect("a session has a round") = entry;
+        Ok(())
+    }
+
+    /// The exploiting schedule of round `round` for the current estimates: the
+    /// search with `lambda = 0` and the round's search seed, which every
+    /// round's `explored` is measured against.
+    fn exploiting_schedule(&self, round: u32) -> Schedule {
+        let seed = round_seed(self.file.seed, round, SEARCH_SEED);
+        search(&self.problem, 0.0, &self.file.settings, seed)
+    }
+
+    /// The entry of an open round that runs `schedule`, searched with
+    /// `lambda`, against the exploiting schedule `exploit`: it explores, and
+    /// the robot says so, exactly when some job moved.
+    fn round_entry(
+        &self,
+        round: u32,
+        schedule: Schedule,
+        exploit: &Schedule,
+        lambda: f64,
+    ) -> RoundEntry {
+        let explored = moved_jobs(&self.problem, &schedule, exploit);
+        let explore = !explored.is_empty();
+        RoundEntry {
             round,
             explore,
+            explored,
             lambda,
             announcement: super::strategy::announcement(round, explore).into(),
-            schedule: schedule.to_file(&self.problem),
             expected: expected(&self.problem, &schedule),
+            schedule: schedule.to_file(&self.problem),
             replans: 0,
             planned: None,
             times: None,
             makespan: None,
-        };
-        *self.file.history.last_mut().expect("a session has a round") = entry;
-        Ok(())
+        }
     }
 
     /// Re-plans the open round at time `now` (seconds from the round's start):
@@ -792,18 +868,27 @@ impl Session {
         Ok(true)
     }
 
-    /// Plans round `round` on the current skills.
+    /// Plans round `round` on the current skills: the exploiting schedule,
+    /// and the strategy's own when it explores (a diversity weight, or
+    /// posterior sampling), judged against it.
     fn plan_round(&self, round: u32) -> RoundEntry {
         let rounds = self.file.rounds;
         let mode = self.strategy.mode(round, rounds);
-        let lambda = mode.paper_lambda * self.file.lambda_scale;
+        // The strategy's mode carries the paper's weight; a session may set
+        // another in its settings, which replaces it in the exploring rounds.
+        let paper_lambda = if mode.paper_lambda > 0.0 {
+            self.file.settings.lambda
+        } else {
+            0.0
+        };
+        let lambda = paper_lambda * self.file.lambda_scale;
         let settings = &self.file.settings;
         let search_seed = round_seed(self.file.seed, round, SEARCH_SEED);
-        // The exploiting schedule: the round's own unless the strategy weighs
-        // diversity, and the fallback (and starting point) of posterior sampling.
-        let exploit = || search(&self.problem, 0.0, settings, search_seed);
-        let (schedule, explore, lambda) = if mode.temperature > 0.0 {
-            let exploit = exploit();
+        // The exploiting schedule: the reference of `explored`, the round's own
+        // unless the strategy explores, and the fallback (and starting point)
+        // of posterior sampling.
+        let exploit = self.exploiting_schedule(round);
+        let (schedule, lambda) = if mode.temperature > 0.0 {
             let mut rng =
                 ChaCha8Rng::seed_from_u64(round_seed(self.file.seed, round, THOMPSON_SEED));
             let drawn = self.drawn_skills(mode.temperature, &mut rng);
@@ -815,36 +900,16 @@ impl Session {
             let objective = Objective::default();
             let drawn_robust = scorer.score(&self.problem, &candidate, &objective).robust;
             if drawn_robust || !scorer.score(&self.problem, &exploit, &objective).robust {
-                // It explores when it gives someone other work than exploiting would.
-                let explores = (0..self.problem.jobs().len())
-                    .map(JobId::from_index)
-                    .any(|j| candidate.agent_of(j) != exploit.agent_of(j));
-                (candidate, explores, 0.0)
+                (candidate, 0.0)
             } else {
-                (exploit, false, 0.0)
+                (exploit.clone(), 0.0)
             }
         } else if lambda > 0.0 {
-            (
-                search(&self.problem, lambda, settings, search_seed),
-                true,
-                lambda,
-            )
+            (search(&self.problem, lambda, settings, search_seed), lambda)
         } else {
-            (exploit(), false, 0.0)
+            (exploit.clone(), 0.0)
         };
-        let announcement = super::strategy::announcement(round, explore);
-        RoundEntry {
-            round,
-            explore,
-            lambda,
-            announcement: announcement.into(),
-            schedule: schedule.to_file(&self.problem),
-            expected: expected(&self.problem, &schedule),
-            replans: 0,
-            planned: None,
-            times: None,
-            makespan: None,
-        }
+        self.round_entry(round, schedule, &exploit, lambda)
     }
 
     /// The fastest schedule of this round for drawn skills, over the `horizon`
@@ -938,6 +1003,16 @@ impl Session {
         }
         skills
     }
+}
+
+/// The names of the jobs that `schedule` gives to another agent than
+/// `reference` does, in job order.
+pub fn moved_jobs(problem: &Problem, schedule: &Schedule, reference: &Schedule) -> Vec<String> {
+    (0..problem.jobs().len())
+        .map(JobId::from_index)
+        .filter(|&j| schedule.agent_of(j) != reference.agent_of(j))
+        .map(|j| problem.job(j).name.clone())
+        .collect()
 }
 
 /// The kind of the agent of a skill entry (human when the template does not say).
@@ -1399,6 +1474,9 @@ fn inform_across_tasks(
     let own = own_states(template, skills);
     let informed = inform(&own, skills, effect);
     let config = PosteriorConfig::default();
+    let practice: Vec<f64> = (0..skills.len())
+        .map(|i| learning::effective_practice_of(skills, i))
+        .collect();
     for (i, ((entry, own), informed)) in skills.iter_mut().zip(own).zip(informed).enumerate() {
         let (Some(own), Some(informed)) = (own, informed) else {
             continue;
@@ -1406,7 +1484,7 @@ fn inform_across_tasks(
         if own.population == informed.population {
             continue;
         }
-        let estimate = informed.estimate(estimator, f64::from(entry.practice), &config);
+        let estimate = informed.estimate(estimator, practice[i], &config);
         // The state is written first so that a skill without one keeps the prior
         // of its own original curve.
         own.write(entry, estimator);

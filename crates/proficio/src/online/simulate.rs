@@ -26,6 +26,43 @@ pub struct SimulationConfig {
     /// Re-plan within each round when a job finishes more than one sd from its
     /// expected duration ([`Session::replan`]).
     pub replan: bool,
+    /// The cross-training transfer the scheduler's model assumes
+    /// ([`with_model_transfer`]): `None` keeps the template's skills as they
+    /// are; `Some(tau)` gives every person's learnable skill `transfer: tau`
+    /// (as a pilot study of the same people would estimate it; 0 removes it).
+    pub model_transfer: Option<f64>,
+}
+
+/// The template with every person's learnable skill (a human agent's, `k > 0`)
+/// given the skill field `transfer: tau`, or without it for `tau = 0`.
+pub fn with_model_transfer(template: &ProblemFile, tau: f64) -> Result<ProblemFile, InputError> {
+    if !(0.0..=1.0).contains(&tau) {
+        return Err(InputError::OutOfRange {
+            place: "model transfer".into(),
+            value: tau,
+            expected: "a share of practice elsewhere in [0, 1]".into(),
+        });
+    }
+    let mut file = template.clone();
+    let humans: Vec<String> = file
+        .agents
+        .iter()
+        .filter(|a| a.kind == crate::format::AgentKind::Human)
+        .map(|a| a.id.clone())
+        .collect();
+    for skill in &mut file.skills {
+        if !humans.contains(&skill.agent) || skill.k <= 0.0 {
+            continue;
+        }
+        if tau > 0.0 {
+            skill
+                .extra
+                .insert(crate::model::TRANSFER_FIELD.into(), serde_json::Value::from(tau));
+        } else {
+            skill.extra.remove(crate::model::TRANSFER_FIELD);
+        }
+    }
+    Ok(file)
 }
 
 /// A person's first repetition of a task in the session, after other tasks:
@@ -55,8 +92,11 @@ pub struct SimulatedRound {
     pub round: u32,
     /// The diversity weight of its search.
     pub lambda: f64,
-    /// Whether the strategy explored.
+    /// Whether the round explored: whether `explored` is not empty.
     pub explore: bool,
+    /// The jobs its schedule gives to another agent than the exploiting
+    /// schedule for the same estimates would (empty when nothing moved).
+    pub explored: Vec<String>,
     /// What the robot said.
     pub announcement: String,
     /// The round's schedule.
@@ -110,8 +150,12 @@ pub fn simulate(
 ) -> Result<Trace, InputError> {
     let team_seed = seed ^ 0x7EA4_5EED_0000_0001;
     let mut team = Team::draw(template, &config.team, team_seed)?;
+    let template = match config.model_transfer {
+        Some(tau) => with_model_transfer(template, tau)?,
+        None => template.clone(),
+    };
     let mut session = Session::new(
-        template.clone(),
+        template,
         SessionConfig {
             seed,
             ..config.session.clone()
@@ -133,6 +177,8 @@ pub fn simulate(
         // What each person's skills predict without learning across tasks: the
         // estimate from the skill's own prior and history.
         let alone = predictions_alone(session.file(), &problem);
+        // The team as it was before the round, for the true means of first tries.
+        let team_before = team.clone();
         let observations = if config.replan {
             perform_replanning(&mut team, &mut session, &mut noise)?
         } else {
@@ -144,7 +190,7 @@ pub fn simulate(
         for (a, list) in schedule.lists().iter().enumerate() {
             let agent = AgentId::from_index(a);
             let others: u32 = done[a * n_tasks..(a + 1) * n_tasks].iter().sum();
-            for &job in list {
+            for (position, &job) in list.iter().enumerate() {
                 let task = problem.job(job).task;
                 let skill = problem.skill(agent, task).expect("a skilled agent");
                 if done[a * n_tasks + task.index()] == 0
@@ -155,17 +201,31 @@ pub fn simulate(
                         .take_while(|&&j| j != job)
                         .any(|&j| problem.job(j).task == task)
                 {
-                    let truth = team
-                        .skill(&problem.agent(agent).name, &problem.task(task).name)
+                    // Its first job of the task this round, after `position` of
+                    // other tasks in the round (which count with transfer).
+                    let position = position as u32;
+                    let true_mean = team_before
+                        .mean_after_jobs(
+                            &problem.agent(agent).name,
+                            &problem.task(task).name,
+                            0,
+                            position,
+                        )
                         .expect("the team has every skill");
-                    let true_mean = truth.mean_after(f64::from(skill.practice));
+                    let predicted_alone = alone.get(&(a, task.index())).map_or(f64::NAN, |c| {
+                        c.mean_after(crate::model::effective_practice(
+                            f64::from(skill.practice),
+                            f64::from(skill.elsewhere) + f64::from(position),
+                            skill.transfer,
+                        ))
+                    });
                     first_tries.push(FirstTry {
                         agent: problem.agent(agent).name.clone(),
                         task: problem.task(task).name.clone(),
                         round: open.round,
                         jobs_before: others,
-                        predicted: skill.mean_of_repetition(0),
-                        predicted_alone: alone.get(&(a, task.index())).copied().unwrap_or(f64::NAN),
+                        predicted: skill.mean_after_jobs(0, position),
+                        predicted_alone,
                         true_mean,
                     });
                 }
@@ -182,6 +242,7 @@ pub fn simulate(
             round: open.round,
             lambda: open.lambda,
             explore: open.explore,
+            explored: open.explored.clone(),
             announcement: open.announcement.clone(),
             schedule: recorded.schedule.clone(),
             expected_makespan: open.expected.makespan,
@@ -298,12 +359,12 @@ fn perform_replanning(
     }
 }
 
-/// Each non-flat skill's predicted next mean from its own state alone (no
-/// learning across tasks), keyed by agent and task index.
+/// Each non-flat skill's curve estimated from its own state alone (no
+/// learning across tasks), for its next repetition, keyed by agent and task index.
 fn predictions_alone(
     file: &super::session::SessionFile,
     problem: &crate::model::Problem,
-) -> std::collections::HashMap<(usize, usize), f64> {
+) -> std::collections::HashMap<(usize, usize), crate::model::LearningCurve> {
     let states = super::session::informed_states(
         &file.template,
         &file.skills,
@@ -313,7 +374,7 @@ fn predictions_alone(
         crate::learning::Estimator::from_name(&file.settings.estimator).unwrap_or_default();
     let config = crate::learning::PosteriorConfig::default();
     let mut out = std::collections::HashMap::new();
-    for (entry, state) in file.skills.iter().zip(states) {
+    for (i, (entry, state)) in file.skills.iter().zip(states).enumerate() {
         let (Some(state), Some(a), Some(t)) = (
             state,
             problem.agent_by_name(&entry.agent),
@@ -321,11 +382,15 @@ fn predictions_alone(
         ) else {
             continue;
         };
-        let p = f64::from(entry.practice);
+        let p = crate::learning::effective_practice_of(&file.skills, i);
         let e = state.estimate(estimator, p, &config);
         out.insert(
             (a.index(), t.index()),
-            e.theta[0] + e.theta[1] * (-e.theta[2] * p).exp(),
+            crate::model::LearningCurve {
+                c: e.theta[0],
+                k: e.theta[1],
+                beta: e.theta[2],
+            },
         );
     }
     out

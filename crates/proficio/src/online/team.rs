@@ -19,6 +19,14 @@
 //! mean, since a recorded time is positive), and times the round by the
 //! timing semantics of `FORMAT.md`. Each person's practice grows with every
 //! job performed, so rounds carry learning forward.
+//!
+//! **Cross-training.** With a `transfer` share `tau > 0`, practice at a
+//! person's other tasks counts toward each task: the curve is taken at the
+//! effective practice `own + tau * elsewhere` ([`crate::model::effective_practice`],
+//! the same form as the scheduler's model), where `elsewhere` is every job the
+//! person did at their other tasks. A first try at a task after a round of
+//! other work is then faster than a novice's. With `tau = 0` the team is the
+//! paper's, each task learned only by doing it.
 
 use std::collections::HashMap;
 
@@ -49,6 +57,9 @@ pub struct TeamConfig {
     pub spread: f64,
     /// Share of a person's deviation that is common to all their tasks, in [0, 1].
     pub shared: f64,
+    /// Share of a person's practice at their other tasks that counts toward a
+    /// task (cross-training transfer, module documentation), in [0, 1].
+    pub transfer: f64,
 }
 
 impl Default for TeamConfig {
@@ -58,6 +69,7 @@ impl Default for TeamConfig {
         TeamConfig {
             spread: 1.0,
             shared: 0.7,
+            transfer: 0.0,
         }
     }
 }
@@ -97,6 +109,9 @@ pub struct Performance {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Team {
     skills: HashMap<(String, String), TrueSkill>,
+    /// Each agent's repetitions of all their tasks so far.
+    done: HashMap<String, u32>,
+    transfer: f64,
 }
 
 impl Team {
@@ -111,6 +126,13 @@ impl Team {
                 place: "spread".into(),
                 value: config.spread,
                 expected: "a finite number >= 0".into(),
+            });
+        }
+        if !(0.0..=1.0).contains(&config.transfer) {
+            return Err(InputError::OutOfRange {
+                place: "transfer".into(),
+                value: config.transfer,
+                expected: "a share of practice elsewhere in [0, 1]".into(),
             });
         }
         if !(0.0..=1.0).contains(&config.shared) {
@@ -166,7 +188,43 @@ impl Team {
             };
             skills.insert((entry.agent.clone(), entry.task.clone()), skill);
         }
-        Ok(Team { skills })
+        let mut done: HashMap<String, u32> = HashMap::new();
+        for entry in &template.skills {
+            let total = done.entry(entry.agent.clone()).or_insert(0);
+            *total = total.saturating_add(entry.practice);
+        }
+        Ok(Team {
+            skills,
+            done,
+            transfer: config.transfer,
+        })
+    }
+
+    /// The share of practice elsewhere that counts toward a task.
+    pub fn transfer(&self) -> f64 {
+        self.transfer
+    }
+
+    /// The practice that counts toward `skill` of `agent` after `same` more
+    /// jobs of its task and `other` of other tasks.
+    fn effective(&self, agent: &str, skill: &TrueSkill, same: u32, other: u32) -> f64 {
+        let total = self.done.get(agent).copied().unwrap_or(0);
+        let own = f64::from(skill.practice) + f64::from(same);
+        let elsewhere = f64::from(total.saturating_sub(skill.practice)) + f64::from(other);
+        crate::model::effective_practice(own, elsewhere, self.transfer)
+    }
+
+    /// The true mean duration of `agent`'s next job of `task`, with the
+    /// practice they have now (at the task and, with transfer, elsewhere).
+    pub fn next_mean(&self, agent: &str, task: &str) -> Option<f64> {
+        self.mean_after_jobs(agent, task, 0, 0)
+    }
+
+    /// The true mean duration of `agent`'s job of `task` after `same` more
+    /// jobs of the task and `other` of other tasks than they have done now.
+    pub fn mean_after_jobs(&self, agent: &str, task: &str, same: u32, other: u32) -> Option<f64> {
+        let skill = self.skill(agent, task)?;
+        Some(skill.mean_after(self.effective(agent, skill, same, other)))
     }
 
     /// The true skill of an agent at a task.
@@ -222,14 +280,17 @@ impl Team {
         );
         let skill = self
             .skills
-            .get_mut(&key)
+            .get(&key)
             .expect("the schedule's agents and tasks are the team's");
-        let mean = skill.mean_after(f64::from(skill.practice));
+        let mean = skill.mean_after(self.effective(&key.0, skill, 0, 0));
         let z: f64 = StandardNormal.sample(&mut *rng);
         let duration = (mean + skill.sd * z)
             .clamp(spec.min, spec.max)
             .max(MIN_RELATIVE_DURATION * mean);
+        let skill = self.skills.get_mut(&key).expect("looked up above");
         skill.practice = skill.practice.saturating_add(1);
+        let total = self.done.entry(key.0).or_insert(0);
+        *total = total.saturating_add(1);
         (duration, mean)
     }
 
@@ -241,7 +302,7 @@ impl Team {
         let mut done: HashMap<(usize, usize), u32> = HashMap::new();
         let mut means = vec![0.0; problem.jobs().len()];
         for (a, list) in schedule.lists().iter().enumerate() {
-            for &job in list {
+            for (i, &job) in list.iter().enumerate() {
                 let spec = problem.job(job);
                 let key = (
                     problem.agent(AgentId::from_index(a)).name.clone(),
@@ -249,7 +310,7 @@ impl Team {
                 );
                 let n = done.entry((a, spec.task.index())).or_insert(0);
                 let skill = &self.skills[&key];
-                let p = f64::from(skill.practice) + f64::from(*n);
+                let p = self.effective(&key.0, skill, *n, i as u32 - *n);
                 means[job.index()] = skill.mean_after(p).clamp(spec.min, spec.max);
                 *n += 1;
             }
@@ -263,8 +324,7 @@ impl Team {
     /// The true mean duration of `job` if `agent` did it next.
     pub fn true_mean(&self, problem: &Problem, agent: AgentId, job: JobId) -> Option<f64> {
         let task = &problem.task(problem.job(job).task).name;
-        let skill = self.skill(&problem.agent(agent).name, task)?;
-        Some(skill.mean_after(f64::from(skill.practice)))
+        self.next_mean(&problem.agent(agent).name, task)
     }
 }
 

@@ -435,12 +435,16 @@ impl Data {
         // The practice of each job on each agent, from the reference (see the
         // module documentation).
         let timing = Plan::new(problem, reference).expected_timing();
+        // `practice` counts earlier jobs of the job's task, `other` those of
+        // other tasks (practice elsewhere, for skills with transfer).
         let mut practice = vec![0u32; n * m];
+        let mut other = vec![0u32; n * m];
         for (a, list) in reference.lists().iter().enumerate() {
             let mut done = vec![0u32; nt];
-            for &job in list {
+            for (i, &job) in list.iter().enumerate() {
                 let t = problem.job(job).task.index();
                 practice[job.index() * m + a] = done[t];
+                other[job.index() * m + a] = i as u32 - done[t];
                 done[t] += 1;
             }
         }
@@ -453,14 +457,18 @@ impl Data {
                 if a == own {
                     continue;
                 }
-                let earlier = reference
-                    .jobs_of(agent)
-                    .iter()
-                    .filter(|&&k| {
-                        problem.job(k).task == task && timing.start[k.index()] < timing.start[j]
-                    })
-                    .count();
-                practice[j * m + a] = u32::try_from(earlier).unwrap_or(u32::MAX);
+                let (mut same, mut elsewhere) = (0u32, 0u32);
+                for &k in reference.jobs_of(agent) {
+                    if timing.start[k.index()] < timing.start[j] {
+                        if problem.job(k).task == task {
+                            same += 1;
+                        } else {
+                            elsewhere += 1;
+                        }
+                    }
+                }
+                practice[j * m + a] = same;
+                other[j * m + a] = elsewhere;
             }
         }
         let mut real = vec![None; n * m];
@@ -470,7 +478,7 @@ impl Data {
                 let Some(skill) = problem.skill(AgentId::from_index(a), spec.task) else {
                     continue;
                 };
-                let mean = skill.mean_of_repetition(practice[j * m + a]);
+                let mean = skill.mean_after_jobs(practice[j * m + a], other[j * m + a]);
                 let d = match surrogate {
                     Surrogate::Mean => clamped_mean(mean, skill.sd, spec.min, spec.max),
                     Surrogate::Padded { z } => {

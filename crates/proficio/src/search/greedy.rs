@@ -20,13 +20,17 @@ use crate::model::{Deadline, Problem};
 use crate::normal::clamped_mean;
 use crate::schedule::Schedule;
 
-/// Expected duration of `job` as the agent's repetition number `practice + done`.
-fn expected_duration(problem: &Problem, job: JobId, agent: AgentId, done: u32) -> f64 {
+/// Expected duration of `job` as the agent's next job after `done` of its
+/// task and `other` of other tasks in the schedule so far.
+fn expected_duration(problem: &Problem, job: JobId, agent: AgentId, done: u32, other: u32) -> f64 {
     let spec = problem.job(job);
     let skill = problem
         .skill(agent, spec.task)
         .expect("only skilled agents are considered");
-    clamped_mean(skill.mean_of_repetition(done), skill.sd, spec.min, spec.max)
+    let mean = problem
+        .job_mean(agent, spec.task, done, other)
+        .expect("only skilled agents are considered");
+    clamped_mean(mean, skill.sd, spec.min, spec.max)
 }
 
 /// The fastest expected first repetition of a job over its skilled agents.
@@ -35,7 +39,7 @@ fn fastest(problem: &Problem, job: JobId) -> f64 {
     problem
         .skilled_agents(task)
         .iter()
-        .map(|&a| expected_duration(problem, job, a, 0))
+        .map(|&a| expected_duration(problem, job, a, 0, 0))
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -185,8 +189,9 @@ fn list_schedule(problem: &Problem, mut rng: Option<&mut rand_chacha::ChaCha8Rng
         for &agent in problem.skilled_agents(task) {
             let a = agent.index();
             let start = agent_free[a].max(release[job]);
-            let finish =
-                start + expected_duration(problem, job_id, agent, done[a * n_tasks + task.index()]);
+            let same = done[a * n_tasks + task.index()];
+            let other = lists[a].len() as u32 - same;
+            let finish = start + expected_duration(problem, job_id, agent, same, other);
             if best.is_none_or(|(f, _)| finish < f) {
                 best = Some((finish, agent));
             }
@@ -198,8 +203,10 @@ fn list_schedule(problem: &Problem, mut rng: Option<&mut rand_chacha::ChaCha8Rng
             let skilled = problem.skilled_agents(task);
             agent = skilled[rng.random_range(0..skilled.len())];
             let a = agent.index();
+            let same = done[a * n_tasks + task.index()];
+            let other = lists[a].len() as u32 - same;
             finish = agent_free[a].max(release[job])
-                + expected_duration(problem, job_id, agent, done[a * n_tasks + task.index()]);
+                + expected_duration(problem, job_id, agent, same, other);
         }
         let a = agent.index();
         lists[a].push(job_id);

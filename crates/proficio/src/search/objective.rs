@@ -99,22 +99,57 @@ pub fn makespan_term(mode: MakespanMode, plan: &Plan, bound: &BoundSummary) -> f
     }
 }
 
-/// `z2`, the paper's assignment-diversity term:
-/// `1 / (n_tasks * n_agents) * sum over tasks t of sum over agents a skilled
-/// for t of |mean over skilled agents of r - r_{a,t}|`, where `r_{a,t}` is how
-/// often `a` has done `t`: its completed `practice` plus the jobs of `t` this
-/// schedule gives it. Agents without the skill take no part.
+/// `z2`, the paper's assignment-diversity term, over the choices that exist:
+///
+/// `z2 = 1 / (n_t * n_a) * sum over shared tasks t of sum over agents a
+/// skilled for t of |mean over t's skilled agents of r - r_{a,t}|`,
+///
+/// where `r_{a,t}` is how often `a` has done `t` (its completed `practice`
+/// plus the jobs of `t` this schedule gives it), a *shared* task is one that
+/// more than one agent can do, `n_t` counts the shared tasks and `n_a` the
+/// agents skilled for at least one of them.
+///
+/// How this reads the paper (Liu, Natarajan and Gombolay, section
+/// "Scheduling with learning curves", the diversity term): the paper writes
+/// `1 / (n_t n_a)` over all tasks and agents, and its study has exactly six
+/// kits that either person can build and two people, so its normaliser is
+/// `1/12`. Taken literally on a cell that also models the robot and its fetch
+/// tasks (which no person can take), the sum is the same (a task with one
+/// skilled agent adds `|r - r| = 0`) but the normaliser grows to `1/36`, which
+/// makes the same trade three times cheaper and left the paper's
+/// `lambda = 50` unable to move a kit. Counting only the tasks and agents
+/// among which there is a choice keeps the term in the paper's units whatever
+/// else the cell models. A problem without a shared task has `z2 = 0`.
 pub fn diversity_term(problem: &Problem, schedule: &Schedule) -> f64 {
     diversity_of_lists(problem, schedule.lists())
+}
+
+/// The normaliser `n_t * n_a` of [`diversity_term`]: the tasks that more than
+/// one agent can do, times the agents skilled for at least one of them (0
+/// when no task is shared).
+pub fn diversity_choices(problem: &Problem) -> (usize, usize) {
+    let mut agents = vec![false; problem.agents().len()];
+    let mut tasks = 0;
+    for t in 0..problem.tasks().len() {
+        let skilled = problem.skilled_agents(TaskId::from_index(t));
+        if skilled.len() > 1 {
+            tasks += 1;
+            for a in skilled {
+                agents[a.index()] = true;
+            }
+        }
+    }
+    (tasks, agents.iter().filter(|&&a| a).count())
 }
 
 /// [`diversity_term`] of the schedule that `lists` (indexed by agent)
 /// describe, for a search that screens candidates before building them.
 pub fn diversity_of_lists(problem: &Problem, lists: &[Vec<crate::ids::JobId>]) -> f64 {
-    let (n_agents, n_tasks) = (problem.agents().len(), problem.tasks().len());
-    if n_agents == 0 || n_tasks == 0 {
+    let (n_shared_tasks, n_choosing_agents) = diversity_choices(problem);
+    if n_shared_tasks == 0 || n_choosing_agents == 0 {
         return 0.0;
     }
+    let (n_agents, n_tasks) = (problem.agents().len(), problem.tasks().len());
     let mut repetitions = vec![0.0f64; n_agents * n_tasks];
     for (a, list) in lists.iter().enumerate() {
         for &job in list {
@@ -125,7 +160,7 @@ pub fn diversity_of_lists(problem: &Problem, lists: &[Vec<crate::ids::JobId>]) -
     for t in 0..n_tasks {
         let task = TaskId::from_index(t);
         let skilled = problem.skilled_agents(task);
-        if skilled.is_empty() {
+        if skilled.len() < 2 {
             continue;
         }
         let r = |a: AgentId| {
@@ -135,7 +170,7 @@ pub fn diversity_of_lists(problem: &Problem, lists: &[Vec<crate::ids::JobId>]) -
         let mean = skilled.iter().map(|&a| r(a)).sum::<f64>() / skilled.len() as f64;
         total += skilled.iter().map(|&a| (mean - r(a)).abs()).sum::<f64>();
     }
-    total / (n_tasks * n_agents) as f64
+    total / (n_shared_tasks * n_choosing_agents) as f64
 }
 
 /// Whether the deadlines' miss probabilities (in the bound's modified system,
@@ -351,6 +386,59 @@ mod tests {
         )
         .unwrap();
         assert!((diversity_term(&p, &all) - 22.0 / 18.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn diversity_counts_only_the_tasks_and_agents_with_a_choice() {
+        // The problem above with a fetch task `f` only the robot can do: the
+        // sum is unchanged and so is the normaliser (2 shared tasks, 3 agents
+        // able to do one of them), where counting every task would divide by 9.
+        let p = Problem::from_json(
+            r#"{"version": 1,
+            "agents": [{"id": "alex", "kind": "human"}, {"id": "bo", "kind": "human"},
+                       {"id": "carol", "kind": "robot"}, {"id": "dan", "kind": "robot"}],
+            "skills": [
+              {"agent": "alex", "task": "t", "c": 10, "k": 5, "beta": 0.5, "sd": 1, "practice": 2},
+              {"agent": "bo", "task": "t", "c": 10, "k": 5, "beta": 0.5, "sd": 1},
+              {"agent": "carol", "task": "t", "c": 12, "k": 0, "beta": 0, "sd": 0.5},
+              {"agent": "alex", "task": "u", "c": 20, "k": 5, "beta": 0.5, "sd": 2},
+              {"agent": "bo", "task": "u", "c": 20, "k": 5, "beta": 0.5, "sd": 2},
+              {"agent": "dan", "task": "f", "c": 3, "k": 0, "beta": 0, "sd": 0.1}],
+            "jobs": [{"id": "t1", "task": "t"}, {"id": "t2", "task": "t"},
+                     {"id": "u1", "task": "u"}, {"id": "u2", "task": "u"},
+                     {"id": "f1", "task": "f"}]}"#,
+        )
+        .unwrap();
+        assert_eq!(diversity_choices(&p), (2, 3));
+        let s = Schedule::new(
+            &p,
+            vec![
+                vec![JobId(0), JobId(2)],
+                vec![JobId(1), JobId(3)],
+                vec![],
+                vec![JobId(4)],
+            ],
+        )
+        .unwrap();
+        assert!((diversity_term(&p, &s) - 10.0 / 18.0).abs() < 1e-12);
+        // Nothing shared: no choice, no term.
+        let alone = Problem::from_json(
+            r#"{"version": 1, "agents": [{"id": "a", "kind": "human"}, {"id": "b", "kind": "human"}],
+            "skills": [{"agent": "a", "task": "t", "c": 10, "k": 5, "beta": 0.5, "sd": 1},
+                       {"agent": "b", "task": "u", "c": 10, "k": 5, "beta": 0.5, "sd": 1}],
+            "jobs": [{"id": "t1", "task": "t"}, {"id": "u1", "task": "u"}]}"#,
+        )
+        .unwrap();
+        let s = Schedule::new(&alone, vec![vec![JobId(0)], vec![JobId(1)]]).unwrap();
+        assert_eq!(diversity_choices(&alone), (0, 0));
+        assert_eq!(diversity_term(&alone, &s), 0.0);
+    }
+
+    #[test]
+    fn on_the_lego_cell_the_normaliser_is_the_papers() {
+        let cell = Problem::from_json(include_str!("../../../../examples/lego-cell.json")).unwrap();
+        // Six kits either person can build, two people: the paper's 1/12.
+        assert_eq!(diversity_choices(&cell), (6, 2));
     }
 
     #[test]

@@ -186,7 +186,8 @@ impl NominalScreen {
             }
             let spec = problem.job(job);
             let agent_id = crate::ids::AgentId::from_index(agent);
-            let mean = problem.repetition_mean(agent_id, spec.task, self.repetition[j])?;
+            let same = self.repetition[j];
+            let mean = problem.job_mean(agent_id, spec.task, same, position as u32 - same)?;
             let duration = mean.clamp(spec.min, spec.max);
             // Below the duration: the normal draw itself when the upper
             // clamp is absent or 8 sd away (`max(N, min) >= N`), else the

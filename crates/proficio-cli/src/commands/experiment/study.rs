@@ -30,7 +30,7 @@ struct Condition {
     replan: bool,
 }
 
-fn conditions(shared: f64) -> Vec<Condition> {
+fn conditions(shared: f64, transfer: f64) -> Vec<Condition> {
     vec![
         Condition {
             name: "standard",
@@ -38,6 +38,7 @@ fn conditions(shared: f64) -> Vec<Condition> {
             team: TeamConfig {
                 spread: 1.0,
                 shared,
+                transfer,
             },
             replan: false,
         },
@@ -47,6 +48,7 @@ fn conditions(shared: f64) -> Vec<Condition> {
             team: TeamConfig {
                 spread: 1.0,
                 shared: 0.0,
+                transfer,
             },
             replan: false,
         },
@@ -56,6 +58,7 @@ fn conditions(shared: f64) -> Vec<Condition> {
             team: TeamConfig {
                 spread: 0.5,
                 shared,
+                transfer,
             },
             replan: false,
         },
@@ -65,6 +68,7 @@ fn conditions(shared: f64) -> Vec<Condition> {
             team: TeamConfig {
                 spread: 2.0,
                 shared,
+                transfer,
             },
             replan: false,
         },
@@ -74,6 +78,7 @@ fn conditions(shared: f64) -> Vec<Condition> {
             team: TeamConfig {
                 spread: 1.0,
                 shared,
+                transfer,
             },
             replan: true,
         },
@@ -114,7 +119,7 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
     }
     let template = load_template(&args.problem)?;
     prepare_out(&args.out)?;
-    let conditions: Vec<Condition> = conditions(args.shared)
+    let conditions: Vec<Condition> = conditions(args.shared, args.transfer)
         .into_iter()
         .filter(|c| !c.replan || !args.no_replan)
         .collect();
@@ -143,6 +148,7 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
                 ..Settings::default()
             },
             replan: condition.replan,
+            model_transfer: Some(args.transfer),
             seed: args.seed,
         };
         let clock = Instant::now();
