@@ -310,6 +310,15 @@ pub struct SearchExperimentArgs {
     pub peer_only: bool,
 }
 
+/// What the sweep's scheduler knows of the world's transfer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TransferKnowledge {
+    /// The model is told the world's transfer.
+    Told,
+    /// The model assumes no transfer.
+    Unknown,
+}
+
 /// A peer solver of `experiment search --peer`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum PeerArg {
@@ -346,6 +355,28 @@ pub struct StudyExperimentArgs {
     /// Skip the re-planning condition (the slowest).
     #[arg(long)]
     pub no_replan: bool,
+    /// Sessions per weight and world in "where exploring pays" (the sweep of
+    /// explore-exploit's weight against four worlds, paired by seed).
+    #[arg(long, default_value_t = 20)]
+    pub sweep_sessions: usize,
+    /// The sweep's weights, in the paper's units (the first is the reference
+    /// of the paired differences).
+    #[arg(long, value_delimiter = ',', default_value = "0,25,50,100,200")]
+    pub lambdas: Vec<f64>,
+    /// The strategy whose weight the sweep varies: annealed (the weight in the
+    /// first half of the rounds, then exploiting) or explore-exploit (every round).
+    #[arg(long, value_enum, default_value_t = StrategyArg::Annealed)]
+    pub sweep_strategy: StrategyArg,
+    /// Whether the scheduler's model is told each world's transfer (`told`) or
+    /// assumes none (`unknown`, as a pilot study done in blocks leaves it).
+    #[arg(long, value_enum, default_value_t = TransferKnowledge::Told)]
+    pub sweep_model: TransferKnowledge,
+    /// Skip the sweep.
+    #[arg(long)]
+    pub no_sweep: bool,
+    /// Only the sweep: skip the study's conditions.
+    #[arg(long)]
+    pub sweep_only: bool,
     /// Base seed (session i of every strategy uses seed + i).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

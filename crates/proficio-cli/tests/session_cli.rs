@@ -276,7 +276,12 @@ fn the_readme_session_runs_as_written() {
     ok(&output);
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(
-        stderr.contains("round 1 recorded, makespan 419.2 s (expected 432.0 s). Round 2: \"We're going to try to mix it up and see how people do. Here's the new schedule.\" Expected makespan 361.7 s."),
+        stderr.contains("round 1 recorded, makespan 419.2 s (expected 432.0 s). Round 2: \"We're going to try to mix it up and see how people do. Here's the new schedule.\" Expected makespan 373.5 s."),
+        "{stderr}"
+    );
+    // The README's next line: which kits exploring moved, to whom.
+    assert!(
+        stderr.contains("proficio: moved by exploring: build-boat#1 -> alex, build-tower#1 -> sam."),
         "{stderr}"
     );
     let csv = ok(&run_in(dir.path(), &["session", "export", "session.json"]));

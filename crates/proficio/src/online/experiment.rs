@@ -231,3 +231,293 @@ pub fn pairs_tried(trace: &super::simulate::Trace) -> usize {
     pairs.dedup();
     pairs.len()
 }
+
+/// A simulated world of the sweep ([`run_sweep`]): how the people differ and
+/// how much their practice carries across tasks.
+#[derive(Clone, Debug, PartialEq)]
+pub struct World {
+    /// Short name, for tables and files.
+    pub name: String,
+    /// The simulated people (spread, sharing, transfer); the scheduler's model
+    /// is told the transfer, as a pilot study of the same people would estimate it.
+    pub team: TeamConfig,
+}
+
+/// The paper's weights of the sweep, in its units: exploiting, half the
+/// paper's weight, the paper's, twice and four times.
+pub const SWEEP_LAMBDAS: [f64; 5] = [0.0, 25.0, 50.0, 100.0, 200.0];
+
+/// The sweep's four worlds: transfer 0 and 0.5 against people who differ as
+/// the prior says and twice as much, `shared` of a person's deviation common
+/// to their tasks.
+pub fn sweep_worlds(shared: f64) -> Vec<World> {
+    let mut worlds = Vec::new();
+    for transfer in [0.0, 0.5] {
+        for spread in [1.0, 2.0] {
+            worlds.push(World {
+                name: format!("transfer {transfer}, spread {spread}x"),
+                team: TeamConfig {
+                    spread,
+                    shared,
+                    transfer,
+                },
+            });
+        }
+    }
+    worlds
+}
+
+/// Where exploring pays: a strategy that weighs diversity (`annealed` by
+/// default: the weight in the first half of the rounds, then exploiting, so
+/// that the last round measures what exploring taught) at each weight in each world.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepDesign {
+    /// The strategy whose weight is swept (`annealed` or `explore-exploit`).
+    pub strategy: Strategy,
+    /// Whether the scheduler's model is told each world's transfer (as a
+    /// pilot study in varied orders would estimate it); otherwise it assumes
+    /// none (as a pilot in blocks leaves it, the bundled one among them).
+    pub model_knows_transfer: bool,
+    /// The diversity weights, in the paper's units (0 exploits; it is the
+    /// reference of the paired differences and should come first).
+    pub lambdas: Vec<f64>,
+    /// The worlds.
+    pub worlds: Vec<World>,
+    /// Sessions per weight and world: session `i` of every weight and world
+    /// schedules the team of seed `seed + i` (paired by seed).
+    pub sessions: usize,
+    /// Rounds per session.
+    pub rounds: u32,
+    /// Each session's search and learning settings (the weight and the person
+    /// effect are set per cell).
+    pub settings: Settings,
+    /// Base seed.
+    pub seed: u64,
+}
+
+/// One simulated session of the sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepSession {
+    /// The world's index in the design.
+    pub world: usize,
+    /// The weight's index in the design.
+    pub lambda: usize,
+    /// The session's index (its team).
+    pub index: usize,
+    /// The last round's makespan with every duration at its true mean.
+    pub final_true: f64,
+    /// The sum over the rounds of the true-mean makespans: the whole
+    /// session's time without one execution's noise.
+    pub session_true: f64,
+    /// The sum of the observed makespans.
+    pub session_observed: f64,
+    /// The person-task pairs tried in the session ([`pairs_tried`]).
+    pub pairs_tried: usize,
+    /// The jobs that exploring moved, over all rounds.
+    pub moved: usize,
+}
+
+/// Runs the sweep: every world's person effect from a simulated pilot (as
+/// [`pilot_person_effect`]), then every session, in parallel, in a fixed
+/// order; `progress` is called once per finished session.
+pub fn run_sweep(
+    template: &ProblemFile,
+    design: &SweepDesign,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<SweepSession>, InputError> {
+    let effects: Vec<PersonEffect> = design
+        .worlds
+        .iter()
+        .map(|w| pilot_person_effect(template, &w.team, design.seed))
+        .collect::<Result<_, _>>()?;
+    let jobs: Vec<(usize, usize, usize)> = (0..design.worlds.len())
+        .flat_map(|w| {
+            (0..design.lambdas.len())
+                .flat_map(move |l| (0..design.sessions).map(move |i| (w, l, i)))
+        })
+        .collect();
+    jobs.par_iter()
+        .map(|&(w, l, index)| {
+            let world = &design.worlds[w];
+            let config = SimulationConfig {
+                session: SessionConfig {
+                    strategy: design.strategy,
+                    rounds: design.rounds,
+                    seed: 0,
+                    name: None,
+                    settings: Settings {
+                        lambda: design.lambdas[l],
+                        person_effect: effects[w],
+                        ..design.settings.clone()
+                    },
+                },
+                team: world.team,
+                replan: false,
+                model_transfer: Some(if design.model_knows_transfer {
+                    world.team.transfer
+                } else {
+                    0.0
+                }),
+            };
+            let trace = simulate(template, &config, design.seed.wrapping_add(index as u64))?;
+            progress();
+            Ok(SweepSession {
+                world: w,
+                lambda: l,
+                index,
+                final_true: trace.rounds.last().map_or(f64::NAN, |r| r.true_makespan),
+                session_true: trace.rounds.iter().map(|r| r.true_makespan).sum(),
+                session_observed: trace.rounds.iter().map(|r| r.makespan).sum(),
+                pairs_tried: pairs_tried(&trace),
+                moved: trace.rounds.iter().map(|r| r.explored.len()).sum(),
+            })
+        })
+        .collect()
+}
+
+/// A mean and its standard error.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeanSe {
+    /// The mean.
+    pub mean: f64,
+    /// Its standard error (`sd / sqrt(n)`; NaN below two values).
+    pub se: f64,
+}
+
+impl MeanSe {
+    /// Of a sample.
+    pub fn of(values: &[f64]) -> MeanSe {
+        let mean = crate::stats::mean(values);
+        let se = crate::stats::sample_sd(values)
+            .map_or(f64::NAN, |sd| sd / (values.len() as f64).sqrt());
+        MeanSe { mean, se }
+    }
+}
+
+/// One weight in one world, over its sessions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepCell {
+    /// The world's index.
+    pub world: usize,
+    /// The weight, in the paper's units.
+    pub lambda: f64,
+    /// The last round's true-mean makespan.
+    pub final_true: MeanSe,
+    /// The whole session's true-mean time.
+    pub session_true: MeanSe,
+    /// The person-task pairs tried.
+    pub pairs_tried: MeanSe,
+    /// The jobs moved by exploring.
+    pub moved: MeanSe,
+    /// The last round's true-mean makespan minus that of the first weight
+    /// (exploiting) on the same teams: negative when exploring made the team faster.
+    pub final_difference: MeanSe,
+    /// The same for the whole session's time.
+    pub session_difference: MeanSe,
+}
+
+/// Each weight in each world ([`SweepCell`]), worlds then weights in the
+/// design's order; the paired differences are against the design's first weight.
+pub fn summarize_sweep(design: &SweepDesign, sessions: &[SweepSession]) -> Vec<SweepCell> {
+    let of = |w: usize, l: usize| -> Vec<&SweepSession> {
+        let mut v: Vec<&SweepSession> = sessions
+            .iter()
+            .filter(|s| s.world == w && s.lambda == l)
+            .collect();
+        v.sort_by_key(|s| s.index);
+        v
+    };
+    let mut cells = Vec::new();
+    for w in 0..design.worlds.len() {
+        let reference = of(w, 0);
+        for (l, &lambda) in design.lambdas.iter().enumerate() {
+            let cell = of(w, l);
+            let pick = |f: fn(&SweepSession) -> f64| -> Vec<f64> { cell.iter().map(|s| f(s)).collect() };
+            let paired = |f: fn(&SweepSession) -> f64| -> Vec<f64> {
+                cell.iter()
+                    .zip(&reference)
+                    .map(|(a, b)| f(a) - f(b))
+                    .collect()
+            };
+            cells.push(SweepCell {
+                world: w,
+                lambda,
+                final_true: MeanSe::of(&pick(|s| s.final_true)),
+                session_true: MeanSe::of(&pick(|s| s.session_true)),
+                pairs_tried: MeanSe::of(&pick(|s| s.pairs_tried as f64)),
+                moved: MeanSe::of(&pick(|s| s.moved as f64)),
+                final_difference: MeanSe::of(&paired(|s| s.final_true)),
+                session_difference: MeanSe::of(&paired(|s| s.session_true)),
+            });
+        }
+    }
+    cells
+}
+
+/// Whether exploring paid in one world, by the sweep's own numbers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Verdict {
+    /// The world's index.
+    pub world: usize,
+    /// Whether some positive weight ended the session with a team faster
+    /// than exploiting by more than two standard errors of the paired difference.
+    pub pays: bool,
+    /// The positive weight with the lowest mean last-round difference.
+    pub best: Option<SweepCell>,
+    /// One sentence that says so, with the figures.
+    pub sentence: String,
+}
+
+/// The verdict of each world: exploring pays where some positive weight makes
+/// the last round's true-mean makespan lower than exploiting's on the same
+/// teams by more than two standard errors (about a 2.5% one-sided chance for
+/// each weight where it does not). The sentence gives the best weight's
+/// difference in the last round and over the whole session.
+pub fn sweep_verdicts(design: &SweepDesign, cells: &[SweepCell]) -> Vec<Verdict> {
+    (0..design.worlds.len())
+        .map(|w| {
+            let name = &design.worlds[w].name;
+            let best = cells
+                .iter()
+                .filter(|c| c.world == w && c.lambda > 0.0 && c.final_difference.mean.is_finite())
+                .min_by(|a, b| a.final_difference.mean.total_cmp(&b.final_difference.mean))
+                .cloned();
+            let Some(cell) = best.clone() else {
+                return Verdict {
+                    world: w,
+                    pays: false,
+                    best,
+                    sentence: format!("In the world `{name}` no weight above 0 was run."),
+                };
+            };
+            let d = cell.final_difference;
+            let s = cell.session_difference;
+            let pays = d.se.is_finite() && d.mean < -2.0 * d.se;
+            let session = if s.mean <= 0.0 {
+                format!("and the whole session takes {:.1} ± {:.1} s less", -s.mean, s.se)
+            } else {
+                format!("while the whole session takes {:.1} ± {:.1} s more", s.mean, s.se)
+            };
+            let sentence = if pays {
+                format!(
+                    "In the world `{name}` exploring pays: at lambda {} the last round is {:.1} ± \
+                     {:.1} s faster than exploiting on the same teams, {session}.",
+                    cell.lambda, -d.mean, d.se
+                )
+            } else {
+                format!(
+                    "In the world `{name}` exploring does not pay: no weight makes the last round \
+                     faster than exploiting by more than two standard errors (the best, lambda {}, \
+                     differs by {:+.1} ± {:.1} s), {session}.",
+                    cell.lambda, d.mean, d.se
+                )
+            };
+            Verdict {
+                world: w,
+                pays,
+                best,
+                sentence,
+            }
+        })
+        .collect()
+}

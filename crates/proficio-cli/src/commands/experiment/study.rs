@@ -7,17 +7,21 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use proficio::learning::PersonEffect;
-use proficio::online::experiment::{StudyDesign, StudySession, pilot_person_effect, run_study};
+use proficio::online::experiment::{
+    StudyDesign, StudySession, SweepDesign, SweepSession, pilot_person_effect, run_study,
+    run_sweep, summarize_sweep, sweep_verdicts, sweep_worlds,
+};
 use proficio::online::session::Settings;
 use proficio::online::{Strategy, TeamConfig};
 use proficio::stats::{mean, sample_sd};
 use proficio::study::{self, StudyRow};
 
-use crate::args::StudyExperimentArgs;
+use crate::args::{StudyExperimentArgs, TransferKnowledge};
 use crate::commands::experiment::{prepare_out, write_file};
 use crate::commands::session::load_template;
 use crate::commands::study::{markdown_sections, write_plots};
 use crate::failure::Failure;
+use crate::plot::{Series, line_chart};
 use crate::input::in_file;
 
 /// One condition of the experiment.
@@ -117,14 +121,64 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
             args.shared
         )));
     }
+    if !(0.0..=1.0).contains(&args.transfer) {
+        return Err(Failure::Usage(format!(
+            "--transfer must lie in [0, 1], found {}",
+            args.transfer
+        )));
+    }
+    if args.no_sweep && args.sweep_only {
+        return Err(Failure::Usage(
+            "--no-sweep and --sweep-only leave nothing to run".into(),
+        ));
+    }
+    if !args.no_sweep {
+        if !matches!(
+            args.sweep_strategy.strategy(),
+            Strategy::Annealed | Strategy::ExploreExploit
+        ) {
+            return Err(Failure::Usage(
+                "--sweep-strategy must be annealed or explore-exploit (the strategies with a weight)"
+                    .into(),
+            ));
+        }
+        if args.sweep_sessions < 2 {
+            return Err(Failure::Usage(
+                "--sweep-sessions must be at least 2 (the paired differences need a standard error)"
+                    .into(),
+            ));
+        }
+        if args.lambdas.len() < 2 || args.lambdas.iter().any(|l| !(l.is_finite() && *l >= 0.0)) {
+            return Err(Failure::Usage(format!(
+                "--lambdas must be two or more finite weights >= 0, found {:?}",
+                args.lambdas
+            )));
+        }
+    }
     let template = load_template(&args.problem)?;
     prepare_out(&args.out)?;
     let conditions: Vec<Condition> = conditions(args.shared, args.transfer)
         .into_iter()
-        .filter(|c| !c.replan || !args.no_replan)
+        .filter(|c| !args.sweep_only && (!c.replan || !args.no_replan))
         .collect();
     let strategies = Strategy::ALL.to_vec();
-    let total = (conditions.len() * strategies.len() * args.sessions) as u64;
+    let sweep = (!args.no_sweep).then(|| SweepDesign {
+        strategy: args.sweep_strategy.strategy(),
+        model_knows_transfer: args.sweep_model == TransferKnowledge::Told,
+        lambdas: args.lambdas.clone(),
+        worlds: sweep_worlds(args.shared),
+        sessions: args.sweep_sessions,
+        rounds: args.rounds,
+        settings: Settings {
+            generations: args.generations,
+            ..Settings::default()
+        },
+        seed: args.seed,
+    });
+    let total = (conditions.len() * strategies.len() * args.sessions) as u64
+        + sweep
+            .as_ref()
+            .map_or(0, |d| (d.worlds.len() * d.lambdas.len() * d.sessions) as u64);
     let bar = ProgressBar::new(total).with_style(
         ProgressStyle::with_template(
             "{elapsed_precise} [{bar:40}] {pos}/{len} sessions ({msg}) eta {eta}",
@@ -169,6 +223,16 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
             seconds,
         });
     }
+    let swept = match &sweep {
+        Some(design) => {
+            bar.set_message("where exploring pays");
+            let clock = Instant::now();
+            let sessions =
+                run_sweep(&template, design, &|| bar.inc(1)).map_err(in_file(&args.problem))?;
+            Some((sessions, clock.elapsed().as_secs_f64()))
+        }
+        None => None,
+    };
     bar.finish_and_clear();
 
     let mut csv =
@@ -198,41 +262,79 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
             all_rows.extend(outcome.sessions.iter().flat_map(|s| s.rows.clone()));
         }
     }
-    write_file(&args.out, "results.csv", &csv)?;
-    // The standard condition's jobs, in the study CSV that `study analyze` reads.
-    write_file(
-        &args.out,
-        "sessions.csv",
-        &study::write_study_csv(&all_rows),
-    )?;
+    if !outcomes.is_empty() {
+        write_file(&args.out, "results.csv", &csv)?;
+        // The standard condition's jobs, in the study CSV that `study analyze` reads.
+        write_file(
+            &args.out,
+            "sessions.csv",
+            &study::write_study_csv(&all_rows),
+        )?;
+    }
 
     let mut report = String::from("# The study in simulation\n\n");
+    if !outcomes.is_empty() {
+        let _ = writeln!(
+            report,
+            "The paper's between-subjects design on `{}`: sessions of two people and a robot, {} \
+             sessions per strategy, {} rounds each, every round's search bounded by {} \
+             generations (so the run is deterministic). Session *i* of every strategy schedules \
+             the same simulated team (seed {} + *i*), so strategies are compared on the same \
+             people; the tests below still treat the groups as independent, as the paper's \
+             analysis did. {:.0}% of a person's deviation from the prior is shared across their \
+             tasks{}. `results.csv` has every round's makespan, `sessions.csv` the standard \
+             condition's jobs in the study CSV (`proficio study analyze sessions.csv` repeats \
+             its analysis).\n",
+            args.problem,
+            args.sessions,
+            args.rounds,
+            args.generations,
+            args.seed,
+            100.0 * args.shared,
+            if args.transfer > 0.0 {
+                format!(
+                    ", and {:.0}% of their practice at other tasks counts toward a task (which the \
+                     scheduler's model is told)",
+                    100.0 * args.transfer
+                )
+            } else {
+                String::new()
+            }
+        );
+    }
     let _ = writeln!(
         report,
-        "The paper's between-subjects design on `{}`: sessions of two people and a robot, {} \
-         sessions per strategy, {} rounds each, every round's search bounded by {} \
-         generations (so the run is deterministic). Session *i* of every strategy schedules \
-         the same simulated team (seed {} + *i*), so strategies are compared on the same \
-         people; the tests below still treat the groups as independent, as the paper's \
-         analysis did. {:.0}% of a person's deviation from the prior is shared across their \
-         tasks. `results.csv` has every round's makespan, `sessions.csv` the standard \
-         condition's jobs in the study CSV (`proficio study analyze sessions.csv` repeats \
-         its analysis).\n",
-        args.problem,
+        "Rerun with `proficio experiment study --out DIR --sessions {} --rounds {} \
+         --generations {} --seed {}{}{}`.\n",
         args.sessions,
         args.rounds,
         args.generations,
         args.seed,
-        100.0 * args.shared
+        if args.transfer > 0.0 {
+            format!(" --transfer {}", args.transfer)
+        } else {
+            String::new()
+        },
+        match &sweep {
+            Some(d) => format!(
+                " --sweep-sessions {} --lambdas {}",
+                d.sessions,
+                d.lambdas
+                    .iter()
+                    .map(|l| l.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            ),
+            None => " --no-sweep".into(),
+        }
     );
-    let _ = writeln!(
-        report,
-        "Rerun with `proficio experiment study --out DIR --sessions {} --rounds {} \
-         --generations {} --seed {}`.\n",
-        args.sessions, args.rounds, args.generations, args.seed
-    );
-    report.push_str(&final_round_table(&outcomes, &strategies));
-    report.push_str(&first_try_section(&outcomes));
+    if let (Some(design), Some((sessions, seconds))) = (&sweep, &swept) {
+        report.push_str(&sweep_section(args, design, sessions, *seconds)?);
+    }
+    if !outcomes.is_empty() {
+        report.push_str(&final_round_table(&outcomes, &strategies));
+        report.push_str(&first_try_section(&outcomes));
+    }
     for outcome in &outcomes {
         let prefix = format!("{}-", outcome.condition.name);
         let plots = write_plots(&args.out, &outcome.analysis, &prefix)?;
@@ -259,10 +361,152 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
     }
     write_file(&args.out, "report.md", &report)?;
     eprintln!(
-        "proficio: wrote report.md, results.csv, sessions.csv and plots to {}",
+        "proficio: wrote report.md{}{} and plots to {}",
+        if outcomes.is_empty() {
+            ""
+        } else {
+            ", results.csv, sessions.csv"
+        },
+        if sweep.is_some() { ", sweep.csv" } else { "" },
         args.out.display()
     );
     Ok(())
+}
+
+/// "Where exploring pays": the sweep's table per world, the verdicts, the
+/// plot of the paired last-round differences, and `sweep.csv`.
+fn sweep_section(
+    args: &StudyExperimentArgs,
+    design: &SweepDesign,
+    sessions: &[SweepSession],
+    seconds: f64,
+) -> Result<String, Failure> {
+    let mut csv = String::from(
+        "world,transfer,spread,lambda,team,final_true_makespan,session_true_time,\
+         session_observed_time,pairs_tried,jobs_moved\n",
+    );
+    let mut sorted: Vec<&SweepSession> = sessions.iter().collect();
+    sorted.sort_by_key(|s| (s.world, s.lambda, s.index));
+    for s in sorted {
+        let world = &design.worlds[s.world];
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{:.3},{:.3},{:.3},{},{}",
+            world.name.replace(',', ";"),
+            world.team.transfer,
+            world.team.spread,
+            design.lambdas[s.lambda],
+            s.index + 1,
+            s.final_true,
+            s.session_true,
+            s.session_observed,
+            s.pairs_tried,
+            s.moved
+        );
+    }
+    write_file(&args.out, "sweep.csv", &csv)?;
+    let cells = summarize_sweep(design, sessions);
+    let verdicts = sweep_verdicts(design, &cells);
+    let series: Vec<Series> = design
+        .worlds
+        .iter()
+        .enumerate()
+        .map(|(w, world)| Series {
+            name: world.name.clone(),
+            points: cells
+                .iter()
+                .filter(|c| c.world == w)
+                .map(|c| (c.lambda, c.final_difference.mean))
+                .collect(),
+        })
+        .collect();
+    let svg = line_chart(
+        "Where exploring pays: the last round against exploiting, on the same teams",
+        "lambda (the paper's units)",
+        "last-round makespan minus exploiting's (s)",
+        &series,
+        false,
+    )
+    .map_err(|e| Failure::Output(std::io::Error::other(format!("cannot draw the plot: {e}"))))?;
+    write_file(&args.out, "sweep.svg", &svg)?;
+
+    let mut r = String::from("## Where exploring pays
+
+");
+    let _ = writeln!(
+        r,
+        "`{}` at weights {} (the paper's units; 0 exploits, 50 is the paper's){} in four \
+         worlds: cross-training transfer 0 or 0.5 (the share of practice at a person's other \
+         tasks that counts toward a task, {}), and people who differ as the prior says or twice \
+         as much. {} sessions per weight and world, {} rounds \
+         each; session *i* of every weight and world schedules the team of seed {} + *i*, so the \
+         differences are paired on the same people. Makespans are at the people's true mean \
+         durations (what the schedules are worth, without one execution's noise); the \
+         differences are against lambda {} on the same teams, with standard errors over the \
+         pairs. Every session is in `sweep.csv`; {} sessions in {:.0} s on this machine.\n",
+        design.strategy.as_str(),
+        design
+            .lambdas
+            .iter()
+            .map(|l| l.to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+        if design.strategy == Strategy::Annealed {
+            ", in the first half of the rounds and exploiting after, so that the last round \
+             measures what exploring taught"
+        } else {
+            ", in every round after the first"
+        },
+        if design.model_knows_transfer {
+            "which the scheduler's model is told"
+        } else {
+            "which the scheduler's model does not know: it assumes none"
+        },
+        design.sessions,
+        design.rounds,
+        design.seed,
+        design.lambdas[0],
+        sessions.len(),
+        seconds
+    );
+    for verdict in &verdicts {
+        let _ = writeln!(r, "- {}", verdict.sentence);
+    }
+    r.push_str("
+![The last round's makespan against exploiting's](sweep.svg)
+
+");
+    r.push_str(
+        "| world | lambda | last round (s) | vs exploiting (s) | session (s) | vs exploiting (s) | \
+         person-task pairs tried | jobs moved |\n|---|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for c in &cells {
+        let diff = |m: proficio::online::experiment::MeanSe| {
+            if c.lambda == design.lambdas[0] {
+                "".to_string()
+            } else {
+                format!("{:+.1} ± {:.1}", m.mean, m.se)
+            }
+        };
+        let _ = writeln!(
+            r,
+            "| {} | {} | {:.1} ± {:.1} | {} | {:.1} ± {:.1} | {} | {:.2} ± {:.2} | {:.1} ± {:.1} |",
+            design.worlds[c.world].name,
+            c.lambda,
+            c.final_true.mean,
+            c.final_true.se,
+            diff(c.final_difference),
+            c.session_true.mean,
+            c.session_true.se,
+            diff(c.session_difference),
+            c.pairs_tried.mean,
+            c.pairs_tried.se,
+            c.moved.mean,
+            c.moved.se
+        );
+    }
+    r.push('\n');
+    Ok(r)
 }
 
 /// Mean and standard error of values.
