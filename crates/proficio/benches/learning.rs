@@ -116,6 +116,7 @@ fn bench_prior(c: &mut Criterion) {
                             (r, curve::value(&theta, f64::from(r)) + 6.0 * e)
                         })
                         .collect(),
+                    elsewhere: Vec::new(),
                 }
             })
             .collect(),

@@ -228,6 +228,7 @@ fn synthetic_task(truth: &PopulationPrior, people: usize, reps: u32, seed: u64) 
                             (p, (f + truth.noise_sd * normal(&mut rng)).max(1.0))
                         })
                         .collect(),
+                    elsewhere: Vec::new(),
                 }
             })
             .collect(),
@@ -756,6 +757,7 @@ fn first_repetitions(
                         .map(|i| PersonData {
                             name: format!("pilot{i}"),
                             durations: pilot_data[t][rows[t][i]].clone(),
+                            elsewhere: Vec::new(),
                         })
                         .collect(),
                 })
@@ -922,6 +924,7 @@ fn first_repetitions_simulated(share: f64, people: usize, seed: u64) -> FirstRep
                             .iter()
                             .map(|s| (s.p as u32, s.y))
                             .collect(),
+                        elsewhere: Vec::new(),
                     })
                     .collect(),
             })

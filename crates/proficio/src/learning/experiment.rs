@@ -196,6 +196,8 @@ pub fn run_instance(config: &ProtocolConfig, index: usize) -> Result<InstanceRes
                 durations: (0..config.population_iterations)
                     .map(|p| (p as u32, draw(theta, *sd, p)))
                     .collect(),
+                // One task: no practice elsewhere.
+                elsewhere: vec![0; config.population_iterations],
             })
             .collect(),
     };

@@ -14,12 +14,17 @@
 //! - [`state`]: a skill's learning state in its extra fields.
 //! - [`person`]: learning across tasks, a person effect shared by all of a
 //!   person's tasks ([`PersonEffect`]), estimated from the population data.
+//! - [`transfer`]: transfer across tasks (cross-training), the share `tau` of
+//!   a person's practice at their other tasks that counts toward a task,
+//!   estimated from the order of a population file's rows.
 //! - [`experiment`]: the paper's learning protocol as pure computation.
 //!
-//! [`prior_skills`] gives a new person's skill entries from a population file;
-//! [`update`] applies observations to a problem. Which estimator writes the
-//! curve is an [`Estimator`]; every estimator's state is advanced by every
-//! observation, so the choice can change from one update to the next.
+//! [`prior_skills`] gives a new person's skill entries from a population file
+//! (with the transfer across tasks of [`prior_transfer`] when the file
+//! identifies it); [`update`] applies observations to a problem. Which
+//! estimator writes the curve is an [`Estimator`]; every estimator's state is
+//! advanced by every observation, so the choice can change from one update to
+//! the next.
 //!
 //! ```
 //! use proficio::learning::{self, PriorConfig};
@@ -45,6 +50,7 @@ pub mod person;
 pub mod posterior;
 pub mod prior;
 pub mod state;
+pub mod transfer;
 
 use std::collections::HashMap;
 
@@ -53,6 +59,7 @@ pub use person::PersonEffect;
 pub use posterior::{Posterior, PosteriorConfig, Sample};
 pub use prior::{PopulationPrior, PriorConfig, TaskPrior};
 pub use state::{SkillEstimate, SkillState};
+pub use transfer::TransferEstimate;
 
 use crate::error::InputError;
 use crate::format::{AgentKind, ProblemFile, SkillEntry};
@@ -106,7 +113,9 @@ pub struct UpdateConfig {
 /// appearance) or for the `tasks` given. The curve is the population-average
 /// curve (the average of people's curves, not the curve of the average
 /// parameters) and `sd` the predictive sd of a first repetition, between-person
-/// spread included.
+/// spread included. When the file identifies transfer across tasks
+/// ([`prior_transfer`]), every entry also carries its share in the extra field
+/// `"transfer"` ([`transfer::TRANSFER_FIELD`]).
 ///
 /// Errors name the file's line, or the task (too few people or repetitions, a
 /// task of `tasks` that the file does not have).
@@ -116,7 +125,19 @@ pub fn prior_skills(
     tasks: Option<&[String]>,
     config: &PriorConfig,
 ) -> Result<Vec<SkillEntry>, InputError> {
+    prior_skills_with_transfer(csv, agent, tasks, config).map(|(skills, _)| skills)
+}
+
+/// [`prior_skills`], with the estimate of transfer across tasks that its
+/// entries carry (from every task of the file, whatever `tasks` selects).
+pub fn prior_skills_with_transfer(
+    csv: &str,
+    agent: &str,
+    tasks: Option<&[String]>,
+    config: &PriorConfig,
+) -> Result<(Vec<SkillEntry>, TransferEstimate), InputError> {
     let data = prior::parse_population_csv(csv)?;
+    let transfer = transfer::estimate_transfer(&data)?;
     let chosen: Vec<&prior::TaskData> = match tasks {
         None => data.tasks.iter().collect(),
         Some(names) => names
@@ -133,12 +154,13 @@ pub fn prior_skills(
             .collect::<Result<_, _>>()?,
     };
     let posterior = PosteriorConfig::default();
-    chosen
+    let skills = chosen
         .into_iter()
         .map(|task| {
             let task_prior = prior::fit_task_prior(task, config)?;
-            let entry =
+            let mut entry =
                 skill_from_prior(&task_prior, agent, config.process_noise_scale, &posterior);
+            transfer.write(&mut entry);
             if state::is_finite_entry(&entry) {
                 Ok(entry)
             } else {
@@ -150,7 +172,18 @@ pub fn prior_skills(
                 })
             }
         })
-        .collect()
+        .collect::<Result<_, _>>()?;
+    Ok((skills, transfer))
+}
+
+/// The transfer across tasks of a population file
+/// ([`transfer::estimate_transfer`]): the share of a person's practice at their
+/// other tasks that counts toward a task, with its standard error, or 0 and a
+/// note when the order of the rows does not identify it.
+///
+/// Errors name the file's line, as [`prior_skills`]'s do.
+pub fn prior_transfer(csv: &str) -> Result<TransferEstimate, InputError> {
+    transfer::estimate_transfer(&prior::parse_population_csv(csv)?)
 }
 
 /// The person effect of a population file ([`PersonEffect::estimate`]), from

@@ -672,6 +672,7 @@ mod tests {
                                         (p, (f + pr.noise_sd * normal()).max(1.0))
                                     })
                                     .collect(),
+                                elsewhere: Vec::new(),
                             }
                         })
                         .collect(),

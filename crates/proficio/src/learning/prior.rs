@@ -47,6 +47,12 @@ pub struct PersonData {
     pub name: String,
     /// `(repetition, duration)`, in file order.
     pub durations: Vec<(u32, f64)>,
+    /// For each duration of `durations` (same index), the person's practice
+    /// elsewhere before it: how many of the person's rows at their other tasks
+    /// come before it in the file (`p_elsewhere` of [`super::transfer`]).
+    /// Empty when the order across tasks is not known (data not read from a
+    /// population file); then transfer across tasks is not estimated.
+    pub elsewhere: Vec<u32>,
 }
 
 /// Every person's durations at one task.
@@ -97,6 +103,8 @@ pub fn parse_population_csv(text: &str) -> Result<PopulationData, InputError> {
     let mut task_index: HashMap<String, usize> = HashMap::new();
     let mut person_index: HashMap<(usize, String), usize> = HashMap::new();
     let mut seen: HashMap<(usize, usize, u32), usize> = HashMap::new();
+    // Each person's rows so far, at every task.
+    let mut rows_of: HashMap<String, u32> = HashMap::new();
     for record in rows {
         let (line, fields) = (record.line, &record.fields);
         if fields.len() != 4 {
@@ -148,6 +156,7 @@ pub fn parse_population_csv(text: &str) -> Result<PopulationData, InputError> {
                 people.push(PersonData {
                     name: person.to_string(),
                     durations: Vec::new(),
+                    elsewhere: Vec::new(),
                 });
                 people.len() - 1
             });
@@ -160,6 +169,12 @@ pub fn parse_population_csv(text: &str) -> Result<PopulationData, InputError> {
                 ),
             ));
         }
+        let total = rows_of.entry(person.to_string()).or_insert(0);
+        // Rows of this person at other tasks before this one (saturating: a file
+        // of 2^32 rows is not read, but nothing here may panic).
+        let own = u32::try_from(people[i].durations.len()).unwrap_or(u32::MAX);
+        people[i].elsewhere.push(total.saturating_sub(own));
+        *total = total.saturating_add(1);
         people[i].durations.push((repetition, duration));
     }
     if rows.is_empty() {
@@ -463,6 +478,35 @@ mod tests {
         assert_eq!(data.tasks[0].name, "weld");
         assert_eq!(data.tasks[0].people.len(), 2);
         assert_eq!(data.tasks[0].people[0].durations, vec![(0, 10.0), (1, 9.0)]);
+        // Practice elsewhere: ann's rows at other tasks before each row.
+        assert_eq!(data.tasks[0].people[0].elsewhere, vec![0, 0]);
+        assert_eq!(data.tasks[1].people[0].elsewhere, vec![2]);
+        assert_eq!(data.tasks[0].people[1].elsewhere, vec![0]);
+    }
+
+    #[test]
+    fn practice_elsewhere_counts_rows_before_in_file_order() {
+        let data = parse_population_csv(
+            "person,task,repetition,duration\n\
+             ann,weld,0,10\nann,cut,0,5\nbob,cut,0,6\nann,weld,1,9\n\
+             ann,paint,0,7\nann,cut,1,4\nbob,weld,0,12\nann,weld,2,8\n",
+        )
+        .unwrap();
+        let of = |task: usize, person: usize| {
+            let p = &data.tasks[task].people[person];
+            (p.name.as_str(), p.elsewhere.clone())
+        };
+        // weld: ann, bob; cut: ann, bob; paint: ann.
+        assert_eq!(of(0, 0), ("ann", vec![0, 1, 3]));
+        assert_eq!(of(0, 1), ("bob", vec![1]));
+        assert_eq!(of(1, 0), ("ann", vec![1, 3]));
+        assert_eq!(of(1, 1), ("bob", vec![0]));
+        assert_eq!(of(2, 0), ("ann", vec![3]));
+        for task in &data.tasks {
+            for person in &task.people {
+                assert_eq!(person.elsewhere.len(), person.durations.len());
+            }
+        }
     }
 
     #[test]
