@@ -73,6 +73,12 @@ pub enum Command {
     /// mean. Each skill's curve is the population-average curve, its `sd` the
     /// predictive sd of a first repetition; the learning state (filter mean,
     /// covariance, noises, the population prior) is in extra fields (FORMAT.md).
+    ///
+    /// With the rows in the order people did them, `"transfer"` is the share of
+    /// a person's practice at their other tasks that counts toward a task (with
+    /// its standard error, or 0 and a note when the order does not identify it,
+    /// as when everybody did the tasks in the same blocks); when identified,
+    /// each skill carries it as `"transfer"`. A one-line summary goes to stderr.
     Prior(PriorArgs),
     /// Apply observed durations to a problem's skills; the updated problem on stdout.
     ///

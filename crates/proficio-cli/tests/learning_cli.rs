@@ -131,6 +131,102 @@ fn prior_gives_a_skill_per_task_with_its_learning_state() {
     assert_eq!(one, again);
 }
 
+/// A population file of `people` people doing `reps` repetitions of 3 tasks,
+/// each person in a shuffled order of their own, learning with transfer `tau`
+/// (durations `c + 50 exp(-0.35 (p_own + tau p_elsewhere))` plus noise).
+fn interleaved_population(tau: f64, people: usize, reps: usize, seed: u64) -> String {
+    // splitmix64: a fixed, dependency-free stream of numbers.
+    let mut state = seed;
+    let mut next = move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        (z ^ (z >> 31)) as f64 / u64::MAX as f64
+    };
+    let mut csv = String::from("person,task,repetition,duration\n");
+    for i in 0..people {
+        let level = 0.8 + 0.4 * next();
+        let mut sequence: Vec<usize> = (0..3 * reps).map(|n| n % 3).collect();
+        for j in (1..sequence.len()).rev() {
+            sequence.swap(j, ((next() * (j + 1) as f64) as usize).min(j));
+        }
+        let mut done = [0usize; 3];
+        for (n, &t) in sequence.iter().enumerate() {
+            let p_eff = done[t] as f64 + tau * (n - done[t]) as f64;
+            let noise = 6.0 * (next() + next() + next() - 1.5);
+            let y = level * (60.0 + 10.0 * t as f64) + 50.0 * (-0.35 * p_eff).exp() + noise;
+            csv.push_str(&format!("p{i},task{t},{},{y:.2}\n", done[t]));
+            done[t] += 1;
+        }
+    }
+    csv
+}
+
+#[test]
+fn prior_estimates_transfer_across_tasks_from_the_order_of_the_rows() {
+    let dir = TempDir::new().unwrap();
+    let d = dir.path();
+    let file = write(d, "interleaved.csv", &interleaved_population(0.5, 24, 6, 3));
+    let output = proficio(d, &["prior", &file, "--agent", "n", "--bootstrap", "5"]);
+    assert_eq!(output.status.code(), Some(0), "{}", describe(&output));
+    let out: Value = serde_json::from_slice(&output.stdout).unwrap();
+    let transfer = &out["transfer"];
+    assert_eq!(transfer["identified"], true, "{transfer}");
+    assert!(transfer.get("note").is_none(), "{transfer}");
+    let tau = transfer["tau"].as_f64().unwrap();
+    let se = transfer["se"].as_f64().unwrap();
+    assert!(se > 0.0 && se < 0.3, "{transfer}");
+    assert!((tau - 0.5).abs() < 3.0 * se, "{transfer}");
+    let skills = out["skills"].as_array().unwrap();
+    assert_eq!(skills.len(), 3);
+    for s in skills {
+        assert_eq!(s["transfer"].as_f64(), Some(tau), "{s}");
+    }
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.starts_with("proficio: transfer across tasks ") && stderr.contains(" ± "),
+        "{}",
+        describe(&output)
+    );
+    // A skill with the field is still a valid skill (here alex's at build-car).
+    let mut problem: Value =
+        serde_json::from_str(&std::fs::read_to_string(example("lego-cell.json")).unwrap()).unwrap();
+    let mut skill = skills[0].clone();
+    skill["agent"] = json!("alex");
+    skill["task"] = json!("build-car");
+    let list = problem["skills"].as_array_mut().unwrap();
+    list.retain(|s| !(s["agent"] == "alex" && s["task"] == "build-car"));
+    list.push(skill);
+    let problem_file = write(d, "problem.json", &problem.to_string());
+    let check = proficio(d, &["validate", &problem_file]);
+    assert_eq!(check.status.code(), Some(0), "{}", describe(&check));
+
+    // The pilot's people did the tasks in the same blocks: not identified.
+    let output = proficio(d, &["prior", &pilot(), "--agent", "n", "--bootstrap", "2"]);
+    assert_eq!(output.status.code(), Some(0), "{}", describe(&output));
+    let out: Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(
+        out["transfer"],
+        json!({
+            "tau": 0.0,
+            "se": null,
+            "identified": false,
+            "note": "the rows do not say in what order people did the tasks (every person did \
+                     them in the same blocks), so transfer is left at 0"
+        })
+    );
+    for s in out["skills"].as_array().unwrap() {
+        assert!(s.get("transfer").is_none(), "{s}");
+    }
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("proficio: transfer across tasks not estimated: the rows do not say"),
+        "{}",
+        describe(&output)
+    );
+}
+
 #[test]
 fn bad_population_files_name_the_row() {
     let dir = TempDir::new().unwrap();
