@@ -316,15 +316,6 @@ pub struct SearchExperimentArgs {
     pub peer_only: bool,
 }
 
-/// What the sweep's scheduler knows of the world's transfer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum TransferKnowledge {
-    /// The model is told the world's transfer.
-    Told,
-    /// The model assumes no transfer.
-    Unknown,
-}
-
 /// A peer solver of `experiment search --peer`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum PeerArg {
@@ -373,10 +364,6 @@ pub struct StudyExperimentArgs {
     /// first half of the rounds, then exploiting) or explore-exploit (every round).
     #[arg(long, value_enum, default_value_t = StrategyArg::Annealed)]
     pub sweep_strategy: StrategyArg,
-    /// Whether the scheduler's model is told each world's transfer (`told`) or
-    /// assumes none (`unknown`, as a pilot study done in blocks leaves it).
-    #[arg(long, value_enum, default_value_t = TransferKnowledge::Told)]
-    pub sweep_model: TransferKnowledge,
     /// Skip the sweep.
     #[arg(long)]
     pub no_sweep: bool,

@@ -525,17 +525,9 @@ fn prior(
         seed,
         ..PriorConfig::default()
     };
-    let (skills, effect) = py
-        .detach(|| {
-            let skills = learning::prior_skills(&text, agent, tasks.as_deref(), &config)?;
-            let effect = learning::person_effect(&text, &config)?;
-            Ok::<_, LibInputError>((skills, effect))
-        })
+    let out = py
+        .detach(|| learning::prior_output(&text, agent, tasks.as_deref(), &config))
         .map_err(located(Some(csv_path)))?;
-    let mut out = serde_json::json!({ "skills": skills });
-    if let Some(effect) = effect {
-        out["person_effect"] = serde_json::json!(effect);
-    }
     to_python(py, &out)
 }
 

@@ -26,16 +26,10 @@ pub fn run(args: &PriorArgs) -> Result<(), Failure> {
         seed: args.seed,
         ..PriorConfig::default()
     };
-    let (skills, transfer) =
-        learning::prior_skills_with_transfer(&text, &args.agent, args.tasks.as_deref(), &config)
-            .map_err(in_file(&args.population))?;
-    let mut out = serde_json::json!({ "skills": skills, "transfer": transfer });
-    if let Some(effect) =
-        learning::person_effect(&text, &config).map_err(in_file(&args.population))?
-    {
-        out["person_effect"] = serde_json::json!(effect);
-    }
-    eprintln!("proficio: {}", transfer_note(&transfer));
+    let out = learning::prior_output(&text, &args.agent, args.tasks.as_deref(), &config)
+        .map_err(in_file(&args.population))?;
+    let transfer = &out.transfer;
+    eprintln!("proficio: {}", transfer_note(transfer));
     print_json(&out)
 }
 

@@ -176,6 +176,36 @@ pub fn prior_skills_with_transfer(
     Ok((skills, transfer))
 }
 
+/// What `proficio prior` prints (and the Python `prior` returns): a new
+/// person's skills, the transfer across tasks, and the person effect when two
+/// or more tasks can be fitted. Fields in the order the JSON writes them.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PriorOutput {
+    /// [`person_effect`] of the file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub person_effect: Option<PersonEffect>,
+    /// [`prior_skills`] of the file.
+    pub skills: Vec<SkillEntry>,
+    /// [`prior_transfer`] of the file.
+    pub transfer: TransferEstimate,
+}
+
+/// The whole output of a population file for a new person ([`PriorOutput`]).
+/// Errors name the file's line, as [`prior_skills`]'s do.
+pub fn prior_output(
+    csv: &str,
+    agent: &str,
+    tasks: Option<&[String]>,
+    config: &PriorConfig,
+) -> Result<PriorOutput, InputError> {
+    let (skills, transfer) = prior_skills_with_transfer(csv, agent, tasks, config)?;
+    Ok(PriorOutput {
+        person_effect: person_effect(csv, config)?,
+        skills,
+        transfer,
+    })
+}
+
 /// The transfer across tasks of a population file
 /// ([`transfer::estimate_transfer`]): the share of a person's practice at their
 /// other tasks that counts toward a task, with its standard error, or 0 and a

@@ -155,8 +155,9 @@ pub struct TransferEstimate {
     pub note: Option<String>,
 }
 
-/// The skill entry's extra field that carries `tau` (absent: 0).
-pub const TRANSFER_FIELD: &str = "transfer";
+/// The skill entry's extra field that carries `tau` (absent: 0), which the
+/// model reads.
+pub use crate::model::TRANSFER_FIELD;
 
 impl TransferEstimate {
     /// Writes `tau` into a skill entry's [`TRANSFER_FIELD`] when identified;

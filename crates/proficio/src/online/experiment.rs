@@ -232,35 +232,42 @@ pub fn pairs_tried(trace: &super::simulate::Trace) -> usize {
     pairs.len()
 }
 
-/// A simulated world of the sweep ([`run_sweep`]): how the people differ and
-/// how much their practice carries across tasks.
+/// A simulated world of the sweep ([`run_sweep`]): how the people differ,
+/// how much their practice carries across tasks, and what the scheduler's
+/// model assumes of that.
 #[derive(Clone, Debug, PartialEq)]
 pub struct World {
     /// Short name, for tables and files.
     pub name: String,
-    /// The simulated people (spread, sharing, transfer); the scheduler's model
-    /// is told the transfer, as a pilot study of the same people would estimate it.
+    /// The simulated people (spread, sharing, transfer).
     pub team: TeamConfig,
+    /// The transfer the scheduler's model assumes: the people's own when a
+    /// pilot study done in varied orders estimated it, 0 when the pilot was
+    /// done in blocks (as the bundled one was) and left it unidentified.
+    pub model_transfer: f64,
 }
 
 /// The paper's weights of the sweep, in its units: exploiting, half the
 /// paper's weight, the paper's, twice and four times.
 pub const SWEEP_LAMBDAS: [f64; 5] = [0.0, 25.0, 50.0, 100.0, 200.0];
 
-/// The sweep's four worlds: transfer 0 and 0.5 against people who differ as
-/// the prior says and twice as much, `shared` of a person's deviation common
-/// to their tasks.
+/// The sweep's worlds: people who differ as the prior says and twice as much,
+/// `shared` of a person's deviation common to their tasks, without transfer,
+/// and with transfer 0.5 twice: once known to the scheduler's model, once not.
 pub fn sweep_worlds(shared: f64) -> Vec<World> {
     let mut worlds = Vec::new();
-    for transfer in [0.0, 0.5] {
+    for (transfer, model_transfer, knowledge) in
+        [(0.0, 0.0, ""), (0.5, 0.5, " (known)"), (0.5, 0.0, " (unknown)")]
+    {
         for spread in [1.0, 2.0] {
             worlds.push(World {
-                name: format!("transfer {transfer}, spread {spread}x"),
+                name: format!("transfer {transfer}{knowledge}, spread {spread}x"),
                 team: TeamConfig {
                     spread,
                     shared,
                     transfer,
                 },
+                model_transfer,
             });
         }
     }
@@ -274,10 +281,6 @@ pub fn sweep_worlds(shared: f64) -> Vec<World> {
 pub struct SweepDesign {
     /// The strategy whose weight is swept (`annealed` or `explore-exploit`).
     pub strategy: Strategy,
-    /// Whether the scheduler's model is told each world's transfer (as a
-    /// pilot study in varied orders would estimate it); otherwise it assumes
-    /// none (as a pilot in blocks leaves it, the bundled one among them).
-    pub model_knows_transfer: bool,
     /// The diversity weights, in the paper's units (0 exploits; it is the
     /// reference of the paired differences and should come first).
     pub lambdas: Vec<f64>,
@@ -353,11 +356,7 @@ pub fn run_sweep(
                 },
                 team: world.team,
                 replan: false,
-                model_transfer: Some(if design.model_knows_transfer {
-                    world.team.transfer
-                } else {
-                    0.0
-                }),
+                model_transfer: Some(world.model_transfer),
             };
             let trace = simulate(template, &config, design.seed.wrapping_add(index as u64))?;
             progress();

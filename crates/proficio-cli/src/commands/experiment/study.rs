@@ -16,7 +16,7 @@ use proficio::online::{Strategy, TeamConfig};
 use proficio::stats::{mean, sample_sd};
 use proficio::study::{self, StudyRow};
 
-use crate::args::{StudyExperimentArgs, TransferKnowledge};
+use crate::args::StudyExperimentArgs;
 use crate::commands::experiment::{prepare_out, write_file};
 use crate::commands::session::load_template;
 use crate::commands::study::{markdown_sections, write_plots};
@@ -164,7 +164,6 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
     let strategies = Strategy::ALL.to_vec();
     let sweep = (!args.no_sweep).then(|| SweepDesign {
         strategy: args.sweep_strategy.strategy(),
-        model_knows_transfer: args.sweep_model == TransferKnowledge::Told,
         lambdas: args.lambdas.clone(),
         worlds: sweep_worlds(args.shared),
         sessions: args.sweep_sessions,
@@ -382,7 +381,7 @@ fn sweep_section(
     seconds: f64,
 ) -> Result<String, Failure> {
     let mut csv = String::from(
-        "world,transfer,spread,lambda,team,final_true_makespan,session_true_time,\
+        "world,transfer,model_transfer,spread,lambda,team,final_true_makespan,session_true_time,\
          session_observed_time,pairs_tried,jobs_moved\n",
     );
     let mut sorted: Vec<&SweepSession> = sessions.iter().collect();
@@ -391,9 +390,10 @@ fn sweep_section(
         let world = &design.worlds[s.world];
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{:.3},{:.3},{:.3},{},{}",
+            "{},{},{},{},{},{},{:.3},{:.3},{:.3},{},{}",
             world.name.replace(',', ";"),
             world.team.transfer,
+            world.model_transfer,
             world.team.spread,
             design.lambdas[s.lambda],
             s.index + 1,
@@ -435,10 +435,12 @@ fn sweep_section(
 ");
     let _ = writeln!(
         r,
-        "`{}` at weights {} (the paper's units; 0 exploits, 50 is the paper's){} in four \
-         worlds: cross-training transfer 0 or 0.5 (the share of practice at a person's other \
-         tasks that counts toward a task, {}), and people who differ as the prior says or twice \
-         as much. {} sessions per weight and world, {} rounds \
+        "`{}` at weights {} (the paper's units; 0 exploits, 50 is the paper's){} in {} worlds: \
+         people who differ as the prior says or twice as much, without cross-training transfer, \
+         and with transfer 0.5 (half of a person's practice at their other tasks counts toward a \
+         task) either known to the scheduler's model (as a pilot study done in varied orders \
+         estimates it) or unknown to it (it assumes none, as a pilot done in blocks, like the \
+         bundled one, leaves it). {} sessions per weight and world, {} rounds \
          each; session *i* of every weight and world schedules the team of seed {} + *i*, so the \
          differences are paired on the same people. Makespans are at the people's true mean \
          durations (what the schedules are worth, without one execution's noise); the \
@@ -457,11 +459,7 @@ fn sweep_section(
         } else {
             ", in every round after the first"
         },
-        if design.model_knows_transfer {
-            "which the scheduler's model is told"
-        } else {
-            "which the scheduler's model does not know: it assumes none"
-        },
+        design.worlds.len(),
         design.sessions,
         design.rounds,
         design.seed,
