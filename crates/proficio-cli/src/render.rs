@@ -156,6 +156,16 @@ pub fn schedule_gantt(
     gantt(&rows, timing.makespan, chart_width)
 }
 
+/// The jobs exploring moved, each with the agent that now does it:
+/// `build-car#1 -> sam, build-boat#1 -> alex`.
+pub fn moves_text(moves: &[(String, String)]) -> String {
+    moves
+        .iter()
+        .map(|(job, agent)| format!("{job} -> {agent}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,14 +211,4 @@ mod tests {
         assert!(chart.lines().next().unwrap().trim_start().starts_with("0"));
         assert!(chart.contains("200"));
     }
-}
-
-/// The jobs exploring moved, each with the agent that now does it:
-/// `build-car#1 -> sam, build-boat#1 -> alex`.
-pub fn moves_text(moves: &[(String, String)]) -> String {
-    moves
-        .iter()
-        .map(|(job, agent)| format!("{job} -> {agent}"))
-        .collect::<Vec<_>>()
-        .join(", ")
 }

@@ -281,7 +281,8 @@ fn the_readme_session_runs_as_written() {
     );
     // The README's next line: which kits exploring moved, to whom.
     assert!(
-        stderr.contains("proficio: moved by exploring: build-boat#1 -> alex, build-tower#1 -> sam."),
+        stderr
+            .contains("proficio: moved by exploring: build-boat#1 -> alex, build-tower#1 -> sam."),
         "{stderr}"
     );
     let csv = ok(&run_in(dir.path(), &["session", "export", "session.json"]));

@@ -514,7 +514,11 @@ fn session_html(
                 "<tr><td>{}</td><td>{makespan:.1}</td><td>{:.1}</td><td>{}</td></tr>",
                 round.round,
                 round.expected.makespan,
-                if moved.is_empty() { "none".into() } else { moved }
+                if moved.is_empty() {
+                    "none".into()
+                } else {
+                    moved
+                }
             );
         }
         body.push_str("</table>");

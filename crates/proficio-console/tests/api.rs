@@ -51,6 +51,7 @@ on_both_stores!(
     the_create_form_takes_the_bundled_cell_or_an_upload,
     every_session_carries_the_servers_search_time_limit,
     the_questionnaire_is_taken_once_per_person_after_the_last_round,
+    an_exploring_round_says_which_jobs_moved_and_the_page_shows_them,
 );
 
 /// Where a test's sessions are kept; dropped (file or database) with it.
@@ -829,5 +830,70 @@ async fn the_questionnaire_is_taken_once_per_person_after_the_last_round(db: Db)
         let trust: f64 = row[4].parse().unwrap();
         assert!((trust - expected.trust).abs() < 1e-4);
     }
+    server.stop().await;
+}
+
+/// An explore-exploit session moves kits by round 3, says "mix it up" exactly
+/// in the rounds whose `explored` is not empty, and its page names the jobs
+/// moved and the person each went to.
+async fn an_exploring_round_says_which_jobs_moved_and_the_page_shows_them(db: Db) {
+    const EXPLORING: &str = proficio::online::strategy::EXPLORING;
+    let server = Server::start(&db, Config::default()).await;
+    let mut view = server
+        .create_searching("explorers", "explore-exploit", 4, 60)
+        .await;
+    assert_eq!(view["explored"], json!([]));
+    let mut moved_by_round_three = false;
+    for round in 1..=2 {
+        let (status, next) = record(&server, &view).await;
+        assert_eq!(status, StatusCode::OK, "{next}");
+        view = next;
+        let explored: Vec<String> = view["explored"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| j.as_str().unwrap().to_string())
+            .collect();
+        let said = view["announcement"].as_str().unwrap();
+        assert_eq!(
+            said == EXPLORING,
+            !explored.is_empty(),
+            "round {}",
+            round + 1
+        );
+        let page = server
+            .client
+            .get(server.url(&format!("/sessions/{}", id_of(&view))))
+            .send()
+            .await
+            .unwrap()
+            .text()
+            .await
+            .unwrap();
+        assert_eq!(
+            page.contains("Moved by exploring"),
+            !explored.is_empty(),
+            "{page}"
+        );
+        for job in &explored {
+            // Each moved job is named, with the person whose lane it is on now.
+            let agent = view["schedule"]["agents"]
+                .as_object()
+                .unwrap()
+                .iter()
+                .find(|(_, jobs)| jobs.as_array().unwrap().iter().any(|j| j == job))
+                .map(|(agent, _)| agent.clone())
+                .unwrap();
+            assert!(page.contains(&format!("<b>{job}</b> to {agent}")), "{page}");
+        }
+        moved_by_round_three |= !explored.is_empty();
+        // The recorded round keeps what its exploring moved.
+        let recorded = &view["history"][round - 1];
+        assert!(recorded["explored"].is_array());
+    }
+    assert!(
+        moved_by_round_three,
+        "explore-exploit moved nothing by round 3"
+    );
     server.stop().await;
 }

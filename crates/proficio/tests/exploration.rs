@@ -55,7 +55,10 @@ fn explore_exploit_moves_a_kit_by_round_three_on_most_seeds() {
         })
         .collect();
     let n = moved.iter().filter(|&&m| m).count();
-    assert!(n > 5, "a kit moved by round 3 on {n} of 10 seeds: {moved:?}");
+    assert!(
+        n > 5,
+        "a kit moved by round 3 on {n} of 10 seeds: {moved:?}"
+    );
 }
 
 #[test]
@@ -72,7 +75,11 @@ fn mix_it_up_is_said_exactly_when_some_job_moved() {
                 } else {
                     EXPLORING
                 };
-                assert_eq!(r.announcement, said, "{strategy:?} seed {seed} round {}", r.round);
+                assert_eq!(
+                    r.announcement, said,
+                    "{strategy:?} seed {seed} round {}",
+                    r.round
+                );
                 assert_eq!(r.explore, !r.explored.is_empty());
                 for job in &r.explored {
                     assert!(cell.job_by_name(job).is_some(), "unknown job {job}");
@@ -80,7 +87,11 @@ fn mix_it_up_is_said_exactly_when_some_job_moved() {
             }
             // The session document records the same.
             let document: Value = serde_json::from_str(&trace.session.to_json()).unwrap();
-            for (r, entry) in trace.rounds.iter().zip(document["history"].as_array().unwrap()) {
+            for (r, entry) in trace
+                .rounds
+                .iter()
+                .zip(document["history"].as_array().unwrap())
+            {
                 let explored: Vec<&str> = entry["explored"]
                     .as_array()
                     .unwrap()
@@ -133,7 +144,9 @@ fn comparable(trace: &proficio::online::Trace) -> Value {
         assert_eq!(explored, Value::Array(Vec::new()));
         for skill in round["skills"].as_array_mut().unwrap() {
             let skill = skill.as_object_mut().unwrap();
-            skill.retain(|k, _| ["agent", "task", "c", "k", "beta", "sd", "practice"].contains(&k.as_str()));
+            skill.retain(|k, _| {
+                ["agent", "task", "c", "k", "beta", "sd", "practice"].contains(&k.as_str())
+            });
         }
     }
     value
@@ -147,7 +160,11 @@ fn without_transfer_exploit_traces_are_the_old_ones() {
     let fixtures = [
         (include_str!("fixtures/trace-exploit-0.json"), 0, false),
         (include_str!("fixtures/trace-exploit-1.json"), 1, false),
-        (include_str!("fixtures/trace-exploit-replan-1.json"), 1, true),
+        (
+            include_str!("fixtures/trace-exploit-replan-1.json"),
+            1,
+            true,
+        ),
     ];
     for (text, seed, replan) in fixtures {
         let config = SimulationConfig {
@@ -179,10 +196,18 @@ fn first_try_means(transfer: f64, seeds: u64) -> Vec<f64> {
 #[test]
 fn with_transfer_first_tries_after_round_one_are_faster_in_the_world() {
     let (with, without) = (first_try_means(0.5, 6), first_try_means(0.0, 6));
-    assert!(with.len() >= 5 && without.len() >= 5, "{} and {} first tries", with.len(), without.len());
+    assert!(
+        with.len() >= 5 && without.len() >= 5,
+        "{} and {} first tries",
+        with.len(),
+        without.len()
+    );
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let ratio = mean(&with) / mean(&without);
-    assert!(ratio <= 0.9, "first tries with transfer 0.5 take {ratio:.3} of those without");
+    assert!(
+        ratio <= 0.9,
+        "first tries with transfer 0.5 take {ratio:.3} of those without"
+    );
 }
 
 #[test]
@@ -224,10 +249,16 @@ fn in_the_world_practice_elsewhere_counts_at_the_transfer_share() {
     crossed.perform(&cell, &schedule, &mut rng);
     let truth = crossed.skill("alex", "build-boat").unwrap();
     let boat_done = f64::from(truth.practice);
-    assert_eq!(plain.next_mean("alex", "build-boat").unwrap(), truth.mean_after(boat_done));
+    assert_eq!(
+        plain.next_mean("alex", "build-boat").unwrap(),
+        truth.mean_after(boat_done)
+    );
     let expected = truth.mean_after(boat_done + 0.5 * others);
     let after = crossed.next_mean("alex", "build-boat").unwrap();
-    assert!((after - expected).abs() < 1e-9 * expected, "{after} against {expected}");
+    assert!(
+        (after - expected).abs() < 1e-9 * expected,
+        "{after} against {expected}"
+    );
     assert!(after < plain.next_mean("alex", "build-boat").unwrap());
 }
 
@@ -251,7 +282,10 @@ fn in_the_model_a_first_try_after_practice_elsewhere_is_faster() {
     assert_eq!(skill.elsewhere, 10);
     assert_eq!(skill.transfer, 0.5);
     let curve = skill.curve;
-    assert_eq!(plain.skill(alex, boat).unwrap().mean_of_repetition(0), curve.mean_after(0.0));
+    assert_eq!(
+        plain.skill(alex, boat).unwrap().mean_of_repetition(0),
+        curve.mean_after(0.0)
+    );
     assert_eq!(skill.mean_of_repetition(0), curve.mean_after(5.0));
     assert!(skill.mean_of_repetition(0) < plain.skill(alex, boat).unwrap().mean_of_repetition(0));
     // In a schedule, the boat after two other kits on alex's list counts them too.
@@ -302,7 +336,8 @@ fn updates_record_observations_at_the_effective_practice() {
             duration: 100.0,
         },
     ];
-    let updated = learning::update(&template, &problem, &observed, &UpdateConfig::default()).unwrap();
+    let updated =
+        learning::update(&template, &problem, &observed, &UpdateConfig::default()).unwrap();
     let history = |name: &str| -> Vec<[f64; 2]> {
         let entry = updated
             .skills

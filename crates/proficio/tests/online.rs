@@ -3,7 +3,7 @@
 use proficio::format::{ObservationEntry, ObservationsFile, ProblemFile};
 use proficio::online::session::Settings;
 use proficio::online::simulate::SimulationConfig;
-use proficio::online::strategy::{EXPLOITING, EXPLORING, OPENING};
+use proficio::online::strategy::{EXPLOITING, OPENING};
 use proficio::online::{Session, SessionConfig, Strategy, Team, TeamConfig, simulate};
 use proficio::search::greedy::earliest_deadline_first;
 use proficio::search::objective::{Objective, Scorer};

@@ -259,4 +259,3 @@ fn estimate_moves(
         format!("How the estimates moved (expected duration of the next repetition, s):\n{t}")
     })
 }
-

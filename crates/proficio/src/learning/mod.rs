@@ -360,7 +360,10 @@ pub fn update(
     for (i, state, count) in touched {
         let transfer = {
             let e = &file.skills[i];
-            match (problem.agent_by_name(&e.agent), problem.task_by_name(&e.task)) {
+            match (
+                problem.agent_by_name(&e.agent),
+                problem.task_by_name(&e.task),
+            ) {
                 (Some(a), Some(t)) => problem.skill(a, t).map_or(0.0, |s| s.transfer),
                 _ => 0.0,
             }
@@ -375,13 +378,10 @@ pub fn update(
                     value: f64::from(entry.practice),
                     expected: "practice plus the observations must fit in 32 bits".into(),
                 })?;
-        let elsewhere = total_after.get(&entry.agent).copied().unwrap_or(0)
-            - u64::from(entry.practice);
-        let p = crate::model::effective_practice(
-            f64::from(entry.practice),
-            elsewhere as f64,
-            transfer,
-        );
+        let elsewhere =
+            total_after.get(&entry.agent).copied().unwrap_or(0) - u64::from(entry.practice);
+        let p =
+            crate::model::effective_practice(f64::from(entry.practice), elsewhere as f64, transfer);
         let estimate = state.estimate(config.estimator, p, &config.posterior);
         entry.c = estimate.theta[0];
         entry.k = estimate.theta[1];

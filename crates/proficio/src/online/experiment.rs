@@ -256,9 +256,11 @@ pub const SWEEP_LAMBDAS: [f64; 5] = [0.0, 25.0, 50.0, 100.0, 200.0];
 /// and with transfer 0.5 twice: once known to the scheduler's model, once not.
 pub fn sweep_worlds(shared: f64) -> Vec<World> {
     let mut worlds = Vec::new();
-    for (transfer, model_transfer, knowledge) in
-        [(0.0, 0.0, ""), (0.5, 0.5, " (known)"), (0.5, 0.0, " (unknown)")]
-    {
+    for (transfer, model_transfer, knowledge) in [
+        (0.0, 0.0, ""),
+        (0.5, 0.5, " (known)"),
+        (0.5, 0.0, " (unknown)"),
+    ] {
         for spread in [1.0, 2.0] {
             worlds.push(World {
                 name: format!("transfer {transfer}{knowledge}, spread {spread}x"),
@@ -431,7 +433,8 @@ pub fn summarize_sweep(design: &SweepDesign, sessions: &[SweepSession]) -> Vec<S
         let reference = of(w, 0);
         for (l, &lambda) in design.lambdas.iter().enumerate() {
             let cell = of(w, l);
-            let pick = |f: fn(&SweepSession) -> f64| -> Vec<f64> { cell.iter().map(|s| f(s)).collect() };
+            let pick =
+                |f: fn(&SweepSession) -> f64| -> Vec<f64> { cell.iter().map(|s| f(s)).collect() };
             let paired = |f: fn(&SweepSession) -> f64| -> Vec<f64> {
                 cell.iter()
                     .zip(&reference)
@@ -493,9 +496,15 @@ pub fn sweep_verdicts(design: &SweepDesign, cells: &[SweepCell]) -> Vec<Verdict>
             let s = cell.session_difference;
             let pays = d.se.is_finite() && d.mean < -2.0 * d.se;
             let session = if s.mean <= 0.0 {
-                format!("and the whole session takes {:.1} ± {:.1} s less", -s.mean, s.se)
+                format!(
+                    "and the whole session takes {:.1} ± {:.1} s less",
+                    -s.mean, s.se
+                )
             } else {
-                format!("while the whole session takes {:.1} ± {:.1} s more", s.mean, s.se)
+                format!(
+                    "while the whole session takes {:.1} ± {:.1} s more",
+                    s.mean, s.se
+                )
             };
             let sentence = if pays {
                 format!(

@@ -725,7 +725,10 @@ impl Session {
                 }
                 let lambda = paper_lambda * self.file.lambda_scale;
                 let seed = round_seed(self.file.seed, round, SEARCH_SEED);
-                (search(&self.problem, lambda, &self.file.settings, seed), lambda)
+                (
+                    search(&self.problem, lambda, &self.file.settings, seed),
+                    lambda,
+                )
             }
             RoundChoice::Schedule(file) => {
                 let schedule =

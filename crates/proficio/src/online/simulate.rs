@@ -55,9 +55,10 @@ pub fn with_model_transfer(template: &ProblemFile, tau: f64) -> Result<ProblemFi
             continue;
         }
         if tau > 0.0 {
-            skill
-                .extra
-                .insert(crate::model::TRANSFER_FIELD.into(), serde_json::Value::from(tau));
+            skill.extra.insert(
+                crate::model::TRANSFER_FIELD.into(),
+                serde_json::Value::from(tau),
+            );
         } else {
             skill.extra.remove(crate::model::TRANSFER_FIELD);
         }

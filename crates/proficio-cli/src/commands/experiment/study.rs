@@ -21,8 +21,8 @@ use crate::commands::experiment::{prepare_out, write_file};
 use crate::commands::session::load_template;
 use crate::commands::study::{markdown_sections, write_plots};
 use crate::failure::Failure;
-use crate::plot::{Series, line_chart};
 use crate::input::in_file;
+use crate::plot::{Series, line_chart};
 
 /// One condition of the experiment.
 struct Condition {
@@ -175,9 +175,9 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
         seed: args.seed,
     });
     let total = (conditions.len() * strategies.len() * args.sessions) as u64
-        + sweep
-            .as_ref()
-            .map_or(0, |d| (d.worlds.len() * d.lambdas.len() * d.sessions) as u64);
+        + sweep.as_ref().map_or(0, |d| {
+            (d.worlds.len() * d.lambdas.len() * d.sessions) as u64
+        });
     let bar = ProgressBar::new(total).with_style(
         ProgressStyle::with_template(
             "{elapsed_precise} [{bar:40}] {pos}/{len} sessions ({msg}) eta {eta}",
@@ -430,9 +430,11 @@ fn sweep_section(
     .map_err(|e| Failure::Output(std::io::Error::other(format!("cannot draw the plot: {e}"))))?;
     write_file(&args.out, "sweep.svg", &svg)?;
 
-    let mut r = String::from("## Where exploring pays
+    let mut r = String::from(
+        "## Where exploring pays
 
-");
+",
+    );
     let _ = writeln!(
         r,
         "`{}` at weights {} (the paper's units; 0 exploits, 50 is the paper's){} in {} worlds: \
@@ -470,10 +472,12 @@ fn sweep_section(
     for verdict in &verdicts {
         let _ = writeln!(r, "- {}", verdict.sentence);
     }
-    r.push_str("
+    r.push_str(
+        "
 ![The last round's makespan against exploiting's](sweep.svg)
 
-");
+",
+    );
     r.push_str(
         "| world | lambda | last round (s) | vs exploiting (s) | session (s) | vs exploiting (s) | \
          person-task pairs tried | jobs moved |\n|---|---:|---:|---:|---:|---:|---:|---:|\n",
