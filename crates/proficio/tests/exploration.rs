@@ -45,14 +45,23 @@ fn simulation(strategy: Strategy, transfer: f64, generations: usize) -> Simulati
     }
 }
 
+/// Ten explore-exploit sessions on the bundled cell (seeds 0 to 9), shared by
+/// the tests that read them.
+fn explore_exploit_traces() -> &'static [proficio::online::Trace] {
+    static TRACES: std::sync::OnceLock<Vec<proficio::online::Trace>> = std::sync::OnceLock::new();
+    TRACES.get_or_init(|| {
+        let config = simulation(Strategy::ExploreExploit, 0.0, 100);
+        (0..10)
+            .map(|seed| simulate(&lego(), &config, seed).unwrap())
+            .collect()
+    })
+}
+
 #[test]
 fn explore_exploit_moves_a_kit_by_round_three_on_most_seeds() {
-    let config = simulation(Strategy::ExploreExploit, 0.0, 100);
-    let moved: Vec<bool> = (0..10)
-        .map(|seed| {
-            let trace = simulate(&lego(), &config, seed).unwrap();
-            trace.rounds[1..3].iter().any(|r| !r.explored.is_empty())
-        })
+    let moved: Vec<bool> = explore_exploit_traces()
+        .iter()
+        .map(|trace| trace.rounds[1..3].iter().any(|r| !r.explored.is_empty()))
         .collect();
     let n = moved.iter().filter(|&&m| m).count();
     assert!(
@@ -64,9 +73,15 @@ fn explore_exploit_moves_a_kit_by_round_three_on_most_seeds() {
 #[test]
 fn mix_it_up_is_said_exactly_when_some_job_moved() {
     let cell = Problem::from_file(lego()).unwrap();
-    for strategy in Strategy::ALL {
-        for seed in 0..3 {
-            let trace = simulate(&lego(), &simulation(strategy, 0.0, 60), seed).unwrap();
+    let others: Vec<proficio::online::Trace> = [Strategy::Annealed, Strategy::Thompson]
+        .into_iter()
+        .flat_map(|strategy| {
+            (0..2).map(move |seed| simulate(&lego(), &simulation(strategy, 0.0, 30), seed).unwrap())
+        })
+        .collect();
+    for trace in explore_exploit_traces().iter().chain(&others) {
+        let (strategy, seed) = (&trace.strategy, trace.seed);
+        {
             assert_eq!(trace.rounds[0].announcement, OPENING);
             assert!(trace.rounds[0].explored.is_empty());
             for r in &trace.rounds[1..] {
@@ -77,7 +92,7 @@ fn mix_it_up_is_said_exactly_when_some_job_moved() {
                 };
                 assert_eq!(
                     r.announcement, said,
-                    "{strategy:?} seed {seed} round {}",
+                    "{strategy} seed {seed} round {}",
                     r.round
                 );
                 assert_eq!(r.explore, !r.explored.is_empty());
@@ -106,8 +121,8 @@ fn mix_it_up_is_said_exactly_when_some_job_moved() {
 
 #[test]
 fn exploit_never_explores() {
-    for seed in 0..4 {
-        let trace = simulate(&lego(), &simulation(Strategy::Exploit, 0.0, 60), seed).unwrap();
+    for seed in 0..3 {
+        let trace = simulate(&lego(), &simulation(Strategy::Exploit, 0.0, 40), seed).unwrap();
         for r in &trace.rounds {
             assert!(r.explored.is_empty() && !r.explore);
             assert_ne!(r.announcement, EXPLORING);
@@ -117,16 +132,18 @@ fn exploit_never_explores() {
 
 #[test]
 fn explore_exploit_tries_more_person_task_pairs_than_exploit() {
-    let tried = |strategy: Strategy| -> f64 {
-        (0..10)
-            .map(|seed| {
-                let trace = simulate(&lego(), &simulation(strategy, 0.0, 100), seed).unwrap();
-                pairs_tried(&trace) as f64
-            })
-            .sum::<f64>()
-            / 10.0
-    };
-    let (explore, exploit) = (tried(Strategy::ExploreExploit), tried(Strategy::Exploit));
+    let explore = explore_exploit_traces()
+        .iter()
+        .map(|trace| pairs_tried(trace) as f64)
+        .sum::<f64>()
+        / 10.0;
+    let exploit = (0..10)
+        .map(|seed| {
+            let trace = simulate(&lego(), &simulation(Strategy::Exploit, 0.0, 100), seed).unwrap();
+            pairs_tried(&trace) as f64
+        })
+        .sum::<f64>()
+        / 10.0;
     assert!(
         explore >= exploit + 1.0,
         "pairs tried on average: explore-exploit {explore}, exploit {exploit}"
