@@ -923,8 +923,8 @@ impl SimulatedTeam {
             shared,
             transfer,
         };
-        let team = Team::draw(&problem.file, &config, seed)
-            .map_err(located(problem.origin.as_deref()))?;
+        let team =
+            Team::draw(&problem.file, &config, seed).map_err(located(problem.origin.as_deref()))?;
         Ok(SimulatedTeam {
             team,
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_0F7E_A4E0_0001),

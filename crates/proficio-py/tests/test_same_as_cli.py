@@ -84,8 +84,15 @@ def test_simulate_is_the_cli_trace(cli, examples):
         "--rounds", 3, "--seed", 5, "--generations", 30,
     )
     assert ours == theirs
-    # Exploring moved jobs, and the trace says which.
-    assert any(r["explored"] for r in ours["rounds"][1:])
+    # On seed 0 exploring moves kits, and the trace says which, as the command line's does.
+    moved = proficio.simulate(
+        problem, strategy="explore-exploit", rounds=3, seed=0, generations=30
+    )
+    assert any(r["explored"] for r in moved["rounds"][1:])
+    assert moved == cli_json(
+        cli, "simulate", examples / "lego-cell.json", "--json", "--strategy", "explore-exploit",
+        "--rounds", 3, "--seed", 0, "--generations", 30,
+    )
 
 
 def test_simulate_with_transfer_is_the_cli_trace(cli, examples):
