@@ -245,6 +245,41 @@ fn simulate_is_reproducible_and_prints_the_trace() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--shared"));
 }
 
+/// The README's first command, as written: round 2 explores, says so, and
+/// names the kits it moved and to whom; `--transfer` is checked like `--shared`.
+#[test]
+fn the_readme_simulation_shows_a_round_that_explores() {
+    let dir = TempDir::new().unwrap();
+    let text = ok(&run_in(
+        dir.path(),
+        &[
+            "simulate",
+            LEGO_PATH,
+            "--strategy",
+            "explore-exploit",
+            "--rounds",
+            "5",
+        ],
+    ));
+    let round2 = text
+        .split("== Round 2 of 5")
+        .nth(1)
+        .and_then(|rest| rest.split("== Round 3").next())
+        .unwrap();
+    assert!(round2.starts_with(" (exploring: 2 jobs moved"), "{round2}");
+    assert!(
+        round2.contains(
+            "Robot: \"We're going to try to mix it up and see how people do. Here's the new schedule.\"\n\
+             Moved by exploring (to another agent than the exploiting schedule's): \
+             build-house#1 -> alex, build-tower#1 -> sam"
+        ),
+        "{round2}"
+    );
+    let bad = run_in(dir.path(), &["simulate", LEGO_PATH, "--transfer", "1.5"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--transfer must lie in [0, 1]"));
+}
+
 /// The README's session, as written: `session new` with the default search,
 /// then the bundled times recorded for round 1.
 #[test]
