@@ -24,7 +24,7 @@ use proficio::learning::{self, Estimator, KalmanConfig, PersonEffect, PriorConfi
 use proficio::online::session::{DEFAULT_GENERATIONS, DEFAULT_POPULATION};
 use proficio::online::{
     RoundChoice, Session as LibSession, SessionConfig, Settings, SimulationConfig, Strategy, Team,
-    TeamConfig, simulate as simulate_session,
+    TeamConfig, simulate as simulate_session, simulate::draw_team,
 };
 use proficio::risk::RiskAllocation;
 use proficio::search::objective::{MakespanMode, Objective};
@@ -35,7 +35,6 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
-use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 create_exception!(
@@ -923,12 +922,11 @@ impl SimulatedTeam {
             shared,
             transfer,
         };
-        let team =
-            Team::draw(&problem.file, &config, seed).map_err(located(problem.origin.as_deref()))?;
-        Ok(SimulatedTeam {
-            team,
-            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_0F7E_A4E0_0001),
-        })
+        // Seeded as `proficio simulate` seeds its team, so that a session
+        // driven by this team with the same seed is the command's.
+        let (team, rng) =
+            draw_team(&problem.file, &config, seed).map_err(located(problem.origin.as_deref()))?;
+        Ok(SimulatedTeam { team, rng })
     }
 
     /// Performs the session's open round and returns its times (with each

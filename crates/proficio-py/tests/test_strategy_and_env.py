@@ -138,3 +138,22 @@ def test_two_threads_solve_at_once_and_get_the_sequential_results():
     stop.set()
     counter.join()
     assert during > 100, during
+
+
+def test_a_simulated_team_with_a_seed_is_the_one_simulate_draws():
+    # The same seed gives the same people and the same noise as `proficio simulate`: a
+    # session driven round by round by the team is the command's session.
+    problem = proficio.Problem.lego_cell()
+    trace = proficio.simulate(problem, strategy="explore-exploit", rounds=3, seed=5,
+                              generations=30)
+    session = proficio.Session(problem, strategy="explore-exploit", rounds=3, seed=5,
+                               generations=30)
+    team = proficio.SimulatedTeam(problem, seed=5)
+    while not session.finished:
+        session.record(session.round, team.perform(session))
+    assert len(session.history) == len(trace["rounds"]) == 3
+    for ours, theirs in zip(session.history, trace["rounds"]):
+        assert ours["schedule"] == theirs["schedule"]
+        assert ours["times"] == theirs["observations"]
+        assert ours["makespan"] == theirs["makespan"]
+        assert ours["explored"] == theirs["explored"]

@@ -143,14 +143,29 @@ pub struct Trace {
     pub team: Team,
 }
 
+/// The simulated people of a session seeded `seed`, and the stream of their
+/// noise, exactly as [`simulate`] draws them: every front end that lets a
+/// team perform (the Python `SimulatedTeam`) draws it here, so that the same
+/// seed gives the same people and the same durations.
+pub fn draw_team(
+    template: &ProblemFile,
+    config: &TeamConfig,
+    seed: u64,
+) -> Result<(Team, ChaCha8Rng), InputError> {
+    let team = Team::draw(template, config, seed ^ 0x7EA4_5EED_0000_0001)?;
+    Ok((
+        team,
+        ChaCha8Rng::seed_from_u64(seed ^ 0x0B5E_55ED_0000_0002),
+    ))
+}
+
 /// Simulates a whole session on a round template.
 pub fn simulate(
     template: &ProblemFile,
     config: &SimulationConfig,
     seed: u64,
 ) -> Result<Trace, InputError> {
-    let team_seed = seed ^ 0x7EA4_5EED_0000_0001;
-    let mut team = Team::draw(template, &config.team, team_seed)?;
+    let (mut team, mut noise) = draw_team(template, &config.team, seed)?;
     let template = match config.model_transfer {
         Some(tau) => with_model_transfer(template, tau)?,
         None => template.clone(),
@@ -162,7 +177,6 @@ pub fn simulate(
             ..config.session.clone()
         },
     )?;
-    let mut noise = ChaCha8Rng::seed_from_u64(seed ^ 0x0B5E_55ED_0000_0002);
     let n_agents = session.problem().agents().len();
     let n_tasks = session.problem().tasks().len();
     // Jobs of each task each agent has done in the session, and in total.
