@@ -7,6 +7,7 @@ mod failure;
 mod input;
 mod plot;
 mod render;
+mod report;
 
 use std::io::Write;
 use std::process::ExitCode;

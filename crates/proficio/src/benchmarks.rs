@@ -132,6 +132,20 @@ pub fn hri_benchmark(tasks: usize, seed: u64) -> ProblemFile {
     file
 }
 
+/// [`hri_benchmark`] made noisy: each duration's sd 15% of its mean
+/// (`sd = 0.15 c`), durations clamped at 0. The noisy problems of the search
+/// experiment and of its CP-SAT peer.
+pub fn noisy_benchmark(tasks: usize, seed: u64) -> ProblemFile {
+    let mut noisy = hri_benchmark(tasks, seed);
+    for skill in &mut noisy.skills {
+        skill.sd = 0.15 * skill.c;
+    }
+    for job in &mut noisy.jobs {
+        job.min = Some(0.0);
+    }
+    noisy
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

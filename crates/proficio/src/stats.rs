@@ -129,6 +129,23 @@ pub fn sample_sd(values: &[f64]) -> Option<f64> {
     Some((ss / (values.len() - 1) as f64).sqrt())
 }
 
+/// The `q` quantile (`0..=1`) of values by linear interpolation between the
+/// order statistics (R's type 7), NaN ignored (NaN when nothing is left).
+pub fn percentile(values: &[f64], q: f64) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let pos = q * (v.len() - 1) as f64;
+    let (i, frac) = (pos.floor() as usize, pos - pos.floor());
+    if i + 1 < v.len() {
+        v[i] * (1.0 - frac) + v[i + 1] * frac
+    } else {
+        v[i]
+    }
+}
+
 /// The median of values, NaN ignored (NaN when nothing is left).
 pub fn median(values: &[f64]) -> f64 {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
@@ -681,6 +698,19 @@ pub fn binomial_upper_limit(k: u64, n: u64, confidence: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn percentiles_interpolate_between_order_statistics() {
+        let v = [4.0, 1.0, 3.0, 2.0];
+        assert_eq!(percentile(&v, 0.0), 1.0);
+        assert_eq!(percentile(&v, 1.0), 4.0);
+        assert_eq!(percentile(&v, 0.5), 2.5);
+        // R: quantile(c(1, 2, 3, 4), 0.9) = 3.7.
+        assert!((percentile(&v, 0.9) - 3.7).abs() < 1e-12);
+        assert_eq!(percentile(&[f64::NAN, 2.0], 0.5), 2.0);
+        assert!(percentile(&[], 0.5).is_nan());
+        assert_eq!(percentile(&v, 0.5), median(&v));
+    }
 
     /// `|actual - expected| <= tolerance`, with a message.
     fn close(actual: f64, expected: f64, tolerance: f64, what: &str) {

@@ -11,12 +11,14 @@ use proficio::stats::{KruskalWallis, ShapiroWilk};
 use proficio::study::{self, MakespanSource, Outcome, StrategyPair, StudyAnalysis};
 
 use crate::args::{StudyAnalyzeArgs, StudyCommand};
-use crate::commands::experiment::{percentile, prepare_out, write_file};
+use proficio::stats::percentile;
+
 use crate::commands::print_json;
 use crate::failure::{Failure, display_name};
 use crate::input::{in_file, read_text};
 use crate::plot::{Series, line_chart_whole_x};
 use crate::render::{num, table};
+use crate::report::{prepare_out, write_file};
 
 /// Runs a `study` subcommand.
 pub fn run(command: &StudyCommand) -> Result<(), Failure> {

@@ -12,10 +12,12 @@ use proficio::risk::RiskAllocation;
 use proficio::search::greedy::earliest_deadline_first;
 use proficio::{Method, Plan, Problem};
 
-use super::{mean, percentile, prepare_out, write_file};
+use proficio::stats::{mean, percentile};
+
 use crate::args::BoundExperimentArgs;
 use crate::failure::Failure;
 use crate::plot::{Series, line_chart};
+use crate::report::{prepare_out, write_file};
 
 /// The methods compared, in report order; the last is the reference.
 const METHODS: [Method; 6] = [

@@ -11,10 +11,10 @@ use proficio::learning::experiment::{
 use proficio::stats::{median, wilcoxon_signed_rank};
 use rayon::prelude::*;
 
-use super::{prepare_out, write_file};
 use crate::args::LearningExperimentArgs;
 use crate::failure::Failure;
 use crate::plot::{Series, line_chart};
+use crate::report::{prepare_out, write_file};
 
 /// The paper's figures: median total error of the population model and of its
 /// updated model over 50 instances, seconds and percent of the total duration.

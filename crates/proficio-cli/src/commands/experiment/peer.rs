@@ -22,10 +22,12 @@ use proficio::search::solve::{SolveConfig, solve, start_from};
 use proficio::{Plan, Problem, Schedule};
 use serde::Deserialize;
 
-use super::search::noisy_benchmark;
-use super::{percentile, write_file};
+use proficio::benchmarks::noisy_benchmark;
+use proficio::stats::percentile;
+
 use crate::args::SearchExperimentArgs;
 use crate::failure::Failure;
+use crate::report::write_file;
 
 /// The script, as kept in the repository.
 const SCRIPT: &str = include_str!("../../../../../scripts/cp_sat_peer.py");

@@ -5,7 +5,6 @@ use std::fmt::Write as _;
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use proficio::format::ProblemFile;
 use proficio::generate::{GeneratorConfig, generate};
 use proficio::search::evolution::SearchResult;
 use proficio::search::greedy::earliest_deadline_first;
@@ -14,10 +13,13 @@ use proficio::search::solve::{SolveConfig, solve, start_from};
 use proficio::{Plan, Problem};
 
 use super::peer::{self, Peer};
-use super::{mean, percentile, prepare_out, write_file};
+use proficio::benchmarks::noisy_benchmark;
+use proficio::stats::{mean, percentile};
+
 use crate::args::{PeerArg, SearchExperimentArgs};
 use crate::failure::Failure;
 use crate::plot::{Series, line_chart};
+use crate::report::{prepare_out, write_file};
 
 /// Problem shapes: jobs and agents.
 const SHAPES: [(usize, usize); 6] = [(10, 2), (20, 3), (50, 3), (100, 5), (500, 10), (1000, 20)];
@@ -148,20 +150,7 @@ struct PaddedRun {
     padded_robust: Option<bool>,
 }
 
-/// A benchmark-shaped problem made noisy: sd 15% of each duration, durations
-/// clamped at 0.
-pub(super) fn noisy_benchmark(tasks: usize, seed: u64) -> ProblemFile {
-    let mut noisy = proficio::benchmarks::hri_benchmark(tasks, seed);
-    for skill in &mut noisy.skills {
-        skill.sd = 0.15 * skill.c;
-    }
-    for job in &mut noisy.jobs {
-        job.min = Some(0.0);
-    }
-    noisy
-}
-
-/// A noisy benchmark-shaped problem ([`noisy_benchmark`]); the practitioner's
+/// A noisy benchmark-shaped problem (`proficio::benchmarks::noisy_benchmark`); the practitioner's
 /// schedule is the exact optimum of the same problem with every duration
 /// padded to `mean + z sd` (rounded up), `z` the normal quantile at
 /// `1 - risk`; both schedules are judged by Monte Carlo on the noisy problem.

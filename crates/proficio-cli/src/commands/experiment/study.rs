@@ -8,7 +8,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use proficio::learning::PersonEffect;
 use proficio::online::experiment::{
-    StudyDesign, StudySession, SweepDesign, SweepSession, pilot_person_effect, run_study,
+    MeanSe, StudyDesign, StudySession, SweepDesign, SweepSession, pilot_person_effect, run_study,
     run_sweep, summarize_sweep, sweep_verdicts, sweep_worlds,
 };
 use proficio::online::session::Settings;
@@ -17,12 +17,12 @@ use proficio::stats::{mean, sample_sd};
 use proficio::study::{self, StudyRow};
 
 use crate::args::StudyExperimentArgs;
-use crate::commands::experiment::{prepare_out, write_file};
 use crate::commands::session::load_template;
 use crate::commands::study::{markdown_sections, write_plots};
 use crate::failure::Failure;
 use crate::input::in_file;
 use crate::plot::{Series, line_chart};
+use crate::report::{prepare_out, write_file};
 
 /// One condition of the experiment.
 struct Condition {
@@ -513,9 +513,8 @@ fn sweep_section(
 
 /// Mean and standard error of values.
 fn mean_se(values: &[f64]) -> (f64, f64) {
-    let m = mean(values);
-    let se = sample_sd(values).map_or(f64::NAN, |sd| sd / (values.len() as f64).sqrt());
-    (m, se)
+    let MeanSe { mean, se } = MeanSe::of(values);
+    (mean, se)
 }
 
 /// The final round's makespan per strategy and condition, observed and with
