@@ -1,6 +1,6 @@
-//! CSV text as the library's CSV files use it (population files, study files):
-//! records split into fields, fields quoted when written, errors that name the
-//! line.
+//! CSV text as the library's CSV files use it (population files, study files)
+//! and as the front ends write their reports' tables: records split into
+//! fields, fields quoted when written, errors that name the line.
 //!
 //! Reading: a byte-order mark is dropped; records end at a line break (`\n` or
 //! `\r\n`) outside quotes; blank lines are skipped; fields are separated by
@@ -15,7 +15,7 @@ use crate::error::InputError;
 
 /// One record: its fields and the line it starts on (from 1).
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) struct Record {
+pub struct Record {
     /// The line the record starts on.
     pub line: usize,
     /// Its fields, unquoted.
@@ -23,7 +23,7 @@ pub(crate) struct Record {
 }
 
 /// An error at a line: `line 7: message`.
-pub(crate) fn line_error(line: usize, message: impl Into<String>) -> InputError {
+pub fn line_error(line: usize, message: impl Into<String>) -> InputError {
     InputError::Invalid {
         place: format!("line {line}"),
         message: message.into(),
@@ -31,7 +31,7 @@ pub(crate) fn line_error(line: usize, message: impl Into<String>) -> InputError 
 }
 
 /// Splits CSV text into its non-blank records.
-pub(crate) fn records(text: &str) -> Result<Vec<Record>, InputError> {
+pub fn records(text: &str) -> Result<Vec<Record>, InputError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut chars = text.chars().peekable();
     let mut line = 1;
@@ -124,7 +124,7 @@ fn finish_field(field: String, quoted: bool) -> String {
 
 /// A field as written in a record: quoted (inner quotes doubled) when it holds a
 /// comma, a quote or a line break, or starts or ends with white space.
-pub(crate) fn field(text: &str) -> Cow<'_, str> {
+pub fn field(text: &str) -> Cow<'_, str> {
     let needs_quotes = text.contains([',', '"', '\n', '\r'])
         || text.starts_with(char::is_whitespace)
         || text.ends_with(char::is_whitespace);

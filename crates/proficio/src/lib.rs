@@ -37,7 +37,7 @@
 
 pub mod benchmarks;
 pub mod constraints;
-mod csv;
+pub mod csv;
 pub mod error;
 pub mod estimate;
 pub mod evaluation;

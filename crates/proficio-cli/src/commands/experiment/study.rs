@@ -391,7 +391,7 @@ fn sweep_section(
         let _ = writeln!(
             csv,
             "{},{},{},{},{},{},{:.3},{:.3},{:.3},{},{}",
-            world.name.replace(',', ";"),
+            proficio::csv::field(&world.name),
             world.team.transfer,
             world.model_transfer,
             world.team.spread,
