@@ -813,3 +813,18 @@ pub struct SessionExportArgs {
     /// The session file.
     pub session: String,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_memory_budget_is_the_librarys() {
+        assert_eq!(
+            parse_bytes("2G"),
+            Ok(proficio::evaluators::grid::DEFAULT_MEMORY_BUDGET)
+        );
+        assert_eq!(parse_bytes("3k"), Ok(3 << 10));
+        assert!(parse_bytes("2T").is_err());
+    }
+}

@@ -25,7 +25,7 @@ use crate::store::StoredSession;
 use crate::{ApiError, AppState, blocking};
 
 /// The bundled LEGO cell, offered by the create form.
-pub const LEGO_CELL: &str = include_str!("../../../examples/lego-cell.json");
+pub use proficio::bundled::LEGO_CELL;
 
 /// The pages' routes.
 pub fn routes() -> Router<AppState> {

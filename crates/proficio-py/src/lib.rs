@@ -45,11 +45,8 @@ create_exception!(
      command line's: it names the file (when there is one), the place and the problem."
 );
 
-/// The command line's default `--memory-budget` of the grid methods: 2 GiB.
-const DEFAULT_MEMORY_BUDGET: u64 = 2 << 30;
-
-/// The bundled LEGO cell of the paper's study (`examples/lego-cell.json`).
-const LEGO_CELL: &str = include_str!("../../../examples/lego-cell.json");
+use proficio::bundled::LEGO_CELL;
+use proficio::evaluators::grid::DEFAULT_MEMORY_BUDGET;
 
 fn input_error(message: impl Into<String>) -> PyErr {
     InputError::new_err(message.into())

@@ -36,6 +36,7 @@
 //! ```
 
 pub mod benchmarks;
+pub mod bundled;
 pub mod constraints;
 pub mod csv;
 pub mod error;

@@ -159,6 +159,10 @@ pub struct GridConfig {
     pub memory_budget: Option<u64>,
 }
 
+/// The front ends' default memory budget of the grid methods (`--memory-budget
+/// 2G`, the Python `memory_budget`): 2 GiB.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 2 << 30;
+
 impl Default for GridConfig {
     fn default() -> Self {
         GridConfig {
