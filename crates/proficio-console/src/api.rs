@@ -11,8 +11,6 @@ use axum::routing::{get, post};
 use proficio::format::{ObservationEntry, ObservationsFile, ProblemFile, ScheduleFile};
 use proficio::online::session::{Expected, study_rows};
 use proficio::online::{Session, SessionConfig, Settings, Strategy};
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use proficio::survey::{Answers, Scores, SurveyRow, score, write_survey_csv};
@@ -146,9 +144,7 @@ pub fn create(state: &AppState, request: CreateRequest) -> Result<StoredSession,
     let seed = request.seed.unwrap_or_else(clock_seed);
     let (strategy, drawn) = if request.strategy == "random" {
         // The study's random assignment: one seeded draw, recorded.
-        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x005E_ED0F_5781_7E67);
-        let i = rng.random_range(0..Strategy::ALL.len());
-        (Strategy::ALL[i], true)
+        (Strategy::draw(seed), true)
     } else {
         let strategy = Strategy::from_name(&request.strategy).ok_or_else(|| {
             unprocessable(format!(

@@ -134,6 +134,15 @@ impl Strategy {
         }
     }
 
+    /// The study's random assignment of a session to a strategy: one draw,
+    /// uniform over [`Strategy::ALL`], from the session's seed (so a recorded
+    /// seed says which strategy was drawn).
+    pub fn draw(seed: u64) -> Strategy {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x005E_ED0F_5781_7E67);
+        Strategy::ALL[rng.random_range(0..Strategy::ALL.len())]
+    }
+
     /// What the strategy does in `round` (from 1) of `rounds`.
     pub fn mode(self, round: u32, rounds: u32) -> RoundMode {
         if round <= 1 {
@@ -197,6 +206,16 @@ mod tests {
             Some(Strategy::Custom)
         );
         assert_eq!(Strategy::from_name("random"), None);
+    }
+
+    #[test]
+    fn a_drawn_strategy_follows_its_seed_and_every_strategy_is_drawn() {
+        assert_eq!(Strategy::draw(7), Strategy::draw(7));
+        let drawn: Vec<Strategy> = (0..64).map(Strategy::draw).collect();
+        for s in Strategy::ALL {
+            assert!(drawn.contains(&s), "{s:?} never drawn in 64 seeds");
+        }
+        assert!(!drawn.contains(&Strategy::Custom));
     }
 
     #[test]
