@@ -604,10 +604,17 @@ pub fn submit_survey(
                     "answers[{i}] (item {}): {v} is not a whole number from 1 to 7",
                     i + 1
                 ))
+                .about_answer(i)
             })
         })
         .collect::<Result<Vec<i64>, _>>()?;
-    let answers = Answers::new(raw).map_err(|e| unprocessable(e.to_string()))?;
+    let answers = Answers::new(raw).map_err(|e| {
+        let error = unprocessable(e.to_string());
+        match e {
+            proficio::survey::SurveyError::Range { index, .. } => error.about_answer(index),
+            proficio::survey::SurveyError::Count(_) => error,
+        }
+    })?;
     let json = serde_json::to_string(&answers).expect("answers serialise");
     match state.store.add_survey(id, &request.person, &json)? {
         SurveyAdded::Done => Ok(SurveyView {

@@ -84,6 +84,10 @@ pub struct ApiError {
     pub status: StatusCode,
     /// What is wrong.
     pub message: String,
+    /// The questionnaire answer it is about (its place in the answers, from
+    /// 0), when it is about one: the summary page shows the message beside
+    /// that item.
+    pub answer: Option<usize>,
 }
 
 impl ApiError {
@@ -92,7 +96,14 @@ impl ApiError {
         ApiError {
             status,
             message: message.into(),
+            answer: None,
         }
+    }
+
+    /// The same error, about questionnaire answer `index` (from 0).
+    pub fn about_answer(mut self, index: usize) -> ApiError {
+        self.answer = Some(index);
+        self
     }
 
     /// 404 for a session that does not exist.

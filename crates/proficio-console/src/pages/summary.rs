@@ -419,12 +419,6 @@ pub async fn summary_page(
     }
 }
 
-/// The answer index of a library or API message about `answers[i]`.
-fn answer_of(message: &str) -> Option<usize> {
-    let rest = message.strip_prefix("answers[")?;
-    rest[..rest.find(']')?].parse().ok()
-}
-
 /// Each item's chosen value (`q1` to `q18`), and what is wrong with it before
 /// the API sees it: missing, or not a whole number.
 fn read_answers(fields: &[(String, String)]) -> (Vec<String>, Vec<Option<String>>, Vec<i64>) {
@@ -492,7 +486,7 @@ pub async fn survey_form_post(
                 Ok(_) => return Ok(None),
                 Err(e) if e.status.is_client_error() => {
                     status = e.status;
-                    match answer_of(&e.message).filter(|&i| i < errors.len()) {
+                    match e.answer.filter(|&i| i < errors.len()) {
                         Some(i) => errors[i] = Some(e.message),
                         None => message = Some(e.message),
                     }
@@ -577,12 +571,7 @@ mod tests {
     }
 
     #[test]
-    fn api_messages_find_their_item() {
-        assert_eq!(
-            answer_of("answers[12] (item 13): 9 is out of range"),
-            Some(12)
-        );
-        assert_eq!(answer_of("person: `x` is not a person"), None);
+    fn form_answers_are_read_with_their_errors() {
         let fields = vec![
             ("q1".to_string(), " 7 ".to_string()),
             ("q2".into(), "x".into()),
