@@ -150,6 +150,20 @@ pub fn quantile_standard_error(sorted: &[f64], p: f64, half_width: f64) -> f64 {
     (p * (1.0 - p) / sorted.len() as f64).sqrt() * slope
 }
 
+/// A schedule judged by Monte Carlo, as the experiments compare schedules of
+/// different searches: the makespan's `1 - risk` quantile and the probability
+/// that every deadline is met (1 without deadlines), from `samples` samples.
+pub fn judge(
+    problem: &Problem,
+    schedule: &crate::Schedule,
+    samples: usize,
+    seed: u64,
+) -> (f64, f64) {
+    let plan = Plan::new(problem, schedule);
+    let e = estimate_montecarlo(problem, &plan, MonteCarlo { samples, seed });
+    (e.makespan.quantile, e.p_all_met.unwrap_or(1.0))
+}
+
 /// Estimates by Monte Carlo (see the module documentation).
 pub fn estimate_montecarlo(problem: &Problem, plan: &Plan, config: MonteCarlo) -> Estimate {
     let config = MonteCarlo {

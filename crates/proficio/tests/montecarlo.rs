@@ -595,3 +595,47 @@ fn a_miss_probability_below_the_resolution_is_its_upper_confidence_limit() {
     let c = chain();
     assert!(run(&c.problem, &c.plan, 20_000, 3).resolution.is_none());
 }
+
+/// `judge` is the estimate's quantile and probability that every deadline is
+/// met, the same samples: a deadline the schedule cannot meet is met with
+/// probability 0, and one it meets easily with probability 1.
+#[test]
+fn judging_a_schedule_reads_the_estimate() {
+    let mut file: proficio::format::ProblemFile =
+        proficio::parse::from_text(include_str!("../../../examples/lego-cell.json")).unwrap();
+    let schedule_file: proficio::format::ScheduleFile =
+        proficio::parse::from_text(include_str!("../../../examples/lego-cell.schedule.json"))
+            .unwrap();
+    let problem = Problem::from_file(file.clone()).unwrap();
+    let schedule = Schedule::from_file(&problem, &schedule_file).unwrap();
+    let plan = Plan::new(&problem, &schedule);
+    let e = proficio::montecarlo::estimate_montecarlo(
+        &problem,
+        &plan,
+        MonteCarlo {
+            samples: 4_000,
+            seed: 3,
+        },
+    );
+    let (q, p) = proficio::montecarlo::judge(&problem, &schedule, 4_000, 3);
+    assert_eq!(q, e.makespan.quantile);
+    assert_eq!(Some(p), e.p_all_met.or(Some(1.0)));
+    // Every deadline far beyond the makespan: met in every sample, so the
+    // probability is the confidence limit 2,000 samples resolve (above
+    // 1 - 3/n, the rule of three), not below.
+    for d in &mut file.deadlines {
+        d.by = Some(1e6);
+    }
+    let easy = Problem::from_file(file.clone()).unwrap();
+    let schedule = Schedule::from_file(&easy, &schedule_file).unwrap();
+    let met = proficio::montecarlo::judge(&easy, &schedule, 2_000, 1).1;
+    assert!(met >= 1.0 - 3.0 / 2_000.0 && met <= 1.0, "{met}");
+    // A deadline before any job can finish: never met.
+    file.deadlines[0].by = Some(1.0);
+    let impossible = Problem::from_file(file).unwrap();
+    let schedule = Schedule::from_file(&impossible, &schedule_file).unwrap();
+    assert_eq!(
+        proficio::montecarlo::judge(&impossible, &schedule, 2_000, 1).1,
+        0.0
+    );
+}

@@ -413,16 +413,7 @@ fn deterministic(
 
 /// The 95% quantile and P(all deadlines met) of a schedule by Monte Carlo.
 fn judge(problem: &Problem, schedule: &Schedule, seed: u64) -> (f64, f64) {
-    let plan = Plan::new(problem, schedule);
-    let e = proficio::montecarlo::estimate_montecarlo(
-        problem,
-        &plan,
-        proficio::MonteCarlo {
-            samples: SAMPLES,
-            seed,
-        },
-    );
-    (e.makespan.quantile, e.p_all_met.unwrap_or(1.0))
+    proficio::montecarlo::judge(problem, schedule, SAMPLES, seed)
 }
 
 /// A noisy problem: the search against CP-SAT on padded durations.

@@ -172,18 +172,8 @@ fn padded_one(
     }
     let noisy = Problem::from_file(noisy).expect("a noisy benchmark is valid");
     let padded = Problem::from_file(padded).expect("a padded benchmark is valid");
-    let judge = |schedule: &proficio::Schedule| {
-        let plan = Plan::new(&noisy, schedule);
-        let e = proficio::montecarlo::estimate_montecarlo(
-            &noisy,
-            &plan,
-            proficio::MonteCarlo {
-                samples: 20_000,
-                seed,
-            },
-        );
-        (e.makespan.quantile, e.p_all_met.unwrap_or(1.0))
-    };
+    let judge =
+        |schedule: &proficio::Schedule| proficio::montecarlo::judge(&noisy, schedule, 20_000, seed);
     let found = search(&noisy, args.time_limit, seed)?;
     let (search_q, search_all_met) = judge(&found.best.schedule);
     let exact = milp(&padded, Duration::from_secs_f64(10.0 * args.time_limit)).ok();
