@@ -629,7 +629,7 @@ fn judging_a_schedule_reads_the_estimate() {
     let easy = Problem::from_file(file.clone()).unwrap();
     let schedule = Schedule::from_file(&easy, &schedule_file).unwrap();
     let met = proficio::montecarlo::judge(&easy, &schedule, 2_000, 1).1;
-    assert!(met >= 1.0 - 3.0 / 2_000.0 && met <= 1.0, "{met}");
+    assert!((1.0 - 3.0 / 2_000.0..=1.0).contains(&met), "{met}");
     // A deadline before any job can finish: never met.
     file.deadlines[0].by = Some(1.0);
     let impossible = Problem::from_file(file).unwrap();
