@@ -186,6 +186,10 @@ pub struct Problem {
     /// Whether some skill has a positive transfer (otherwise every job's mean
     /// is its repetition's, from the table).
     any_transfer: bool,
+    /// The tasks more than one agent can do, and the agents able to do at
+    /// least one of them (the diversity term's normaliser, read for every
+    /// candidate the search scores).
+    shared_choices: (usize, usize),
     jobs: Vec<Job>,
     precedences: Vec<Precedence>,
     deadlines: Vec<Deadline>,
@@ -284,6 +288,17 @@ impl Problem {
             .map(|(i, d)| validate_deadline(&format!("deadlines[{i}]"), d, &job_index))
             .collect::<Result<Vec<_>, _>>()?;
 
+        let shared_choices = {
+            let mut able = vec![false; agents.len()];
+            let mut tasks = 0;
+            for list in skilled.iter().filter(|list| list.len() > 1) {
+                tasks += 1;
+                for a in list {
+                    able[a.index()] = true;
+                }
+            }
+            (tasks, able.iter().filter(|&&a| a).count())
+        };
         let mut jobs_of_task = vec![0usize; n_tasks];
         for job in &jobs {
             jobs_of_task[job.task.index()] += 1;
@@ -305,6 +320,7 @@ impl Problem {
             skills,
             repetition_means,
             any_transfer,
+            shared_choices,
             jobs,
             precedences,
             deadlines,
@@ -474,6 +490,11 @@ impl Problem {
     #[inline]
     pub fn skill(&self, agent: AgentId, task: TaskId) -> Option<&Skill> {
         self.skills[agent.index() * self.tasks.len() + task.index()].as_ref()
+    }
+    /// The tasks that more than one agent can do, and the agents able to do at
+    /// least one of them (0 and 0 when no task is shared).
+    pub fn shared_choices(&self) -> (usize, usize) {
+        self.shared_choices
     }
     /// The agents skilled for a task, in agent order (never empty for a job's task).
     pub fn skilled_agents(&self, task: TaskId) -> &[AgentId] {

@@ -144,8 +144,13 @@ impl Plan {
         // the number of earlier jobs of the same task in the agent's list.
         scratch.repetition_in_list.clear();
         scratch.repetition_in_list.resize(n, 0);
+        // Jobs of other tasks before each job count only with transfer; without
+        // it the search's many rebuilds skip the table.
+        let transfer = problem.has_transfer();
         scratch.other_in_list.clear();
-        scratch.other_in_list.resize(n, 0);
+        if transfer {
+            scratch.other_in_list.resize(n, 0);
+        }
         scratch.agent_previous_of_job.clear();
         scratch.agent_previous_of_job.resize(n, NO_SLOT);
         scratch
@@ -157,7 +162,9 @@ impl Plan {
                 let task = problem.job(job).task.index();
                 let same = scratch.done_per_task[task].next(scratch.list_epoch);
                 scratch.repetition_in_list[job.index()] = same;
-                scratch.other_in_list[job.index()] = i as u32 - same;
+                if transfer {
+                    scratch.other_in_list[job.index()] = i as u32 - same;
+                }
                 if i > 0 {
                     scratch.agent_previous_of_job[job.index()] =
                         self.slot_of_job[list[i - 1].index()];
@@ -198,7 +205,7 @@ impl Plan {
                         agent,
                         spec.task,
                         n_before,
-                        scratch.other_in_list[job.index()],
+                        scratch.other_in_list.get(job.index()).copied().unwrap_or(0),
                     )
                     .expect("a valid schedule assigns jobs to skilled agents"),
             );

@@ -224,7 +224,12 @@ fn estimate_moves(
     // The curve at the practice that counts now (with transfer, practice elsewhere too).
     let next = |skills: &[SkillEntry], i: usize| {
         let s = &skills[i];
-        s.c + s.k * (-s.beta * proficio::learning::effective_practice_of(skills, i)).exp()
+        let curve = proficio::LearningCurve {
+            c: s.c,
+            k: s.k,
+            beta: s.beta,
+        };
+        curve.mean_after(proficio::learning::effective_practice_of(skills, i))
     };
     let mut rows = 0;
     for (i, skill) in round.skills.iter().enumerate() {

@@ -349,39 +349,23 @@ pub fn update(
             message: "too many observations of one skill".into(),
         })?;
     }
-    // The agents' practice after the batch, for each skill's practice elsewhere.
-    let mut total_after: HashMap<String, u64> = HashMap::new();
-    for entry in &file.skills {
-        *total_after.entry(entry.agent.clone()).or_insert(0) += u64::from(entry.practice);
-    }
-    for (agent, n) in &seen {
-        *total_after.entry((*agent).to_string()).or_insert(0) += n;
-    }
-    for (i, state, count) in touched {
-        let transfer = {
-            let e = &file.skills[i];
-            match (
-                problem.agent_by_name(&e.agent),
-                problem.task_by_name(&e.task),
-            ) {
-                (Some(a), Some(t)) => problem.skill(a, t).map_or(0.0, |s| s.transfer),
-                _ => 0.0,
-            }
-        };
-        let entry = &mut out.skills[i];
+    // Every observed skill's practice advances first, so that each estimate
+    // below is written at the practice elsewhere after the whole batch.
+    for (i, _, count) in &touched {
+        let entry = &mut out.skills[*i];
         entry.practice =
             entry
                 .practice
-                .checked_add(count)
+                .checked_add(*count)
                 .ok_or_else(|| InputError::OutOfRange {
                     place: format!("skills[{i}].practice"),
                     value: f64::from(entry.practice),
                     expected: "practice plus the observations must fit in 32 bits".into(),
                 })?;
-        let elsewhere =
-            total_after.get(&entry.agent).copied().unwrap_or(0) - u64::from(entry.practice);
-        let p =
-            crate::model::effective_practice(f64::from(entry.practice), elsewhere as f64, transfer);
+    }
+    for (i, state, _) in touched {
+        let p = effective_practice_of(&out.skills, i);
+        let entry = &mut out.skills[i];
         let estimate = state.estimate(config.estimator, p, &config.posterior);
         entry.c = estimate.theta[0];
         entry.k = estimate.theta[1];

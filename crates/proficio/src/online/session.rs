@@ -876,15 +876,10 @@ impl Session {
     /// posterior sampling), judged against it.
     fn plan_round(&self, round: u32) -> RoundEntry {
         let rounds = self.file.rounds;
-        let mode = self.strategy.mode(round, rounds);
-        // The strategy's mode carries the paper's weight; a session may set
-        // another in its settings, which replaces it in the exploring rounds.
-        let paper_lambda = if mode.paper_lambda > 0.0 {
-            self.file.settings.lambda
-        } else {
-            0.0
-        };
-        let lambda = paper_lambda * self.file.lambda_scale;
+        let mode = self
+            .strategy
+            .mode_with(round, rounds, self.file.settings.lambda);
+        let lambda = mode.paper_lambda * self.file.lambda_scale;
         let settings = &self.file.settings;
         let search_seed = round_seed(self.file.seed, round, SEARCH_SEED);
         // The exploiting schedule: the reference of `explored`, the round's own

@@ -143,14 +143,22 @@ impl Strategy {
         Strategy::ALL[rng.random_range(0..Strategy::ALL.len())]
     }
 
-    /// What the strategy does in `round` (from 1) of `rounds`.
+    /// What the strategy does in `round` (from 1) of `rounds`, with the
+    /// paper's weight in its exploring rounds.
     pub fn mode(self, round: u32, rounds: u32) -> RoundMode {
+        self.mode_with(round, rounds, PAPER_LAMBDA)
+    }
+
+    /// [`Strategy::mode`] with `paper_lambda` (in the paper's units) as the
+    /// weight of the exploring rounds of `explore-exploit` and `annealed`
+    /// (a session's `settings.lambda`).
+    pub fn mode_with(self, round: u32, rounds: u32, paper_lambda: f64) -> RoundMode {
         if round <= 1 {
             return RoundMode::EXPLOIT;
         }
         let explore = RoundMode {
             explore: true,
-            paper_lambda: PAPER_LAMBDA,
+            paper_lambda,
             temperature: 0.0,
         };
         match self {

@@ -128,18 +128,9 @@ pub fn diversity_term(problem: &Problem, schedule: &Schedule) -> f64 {
 /// one agent can do, times the agents skilled for at least one of them (0
 /// when no task is shared).
 pub fn diversity_choices(problem: &Problem) -> (usize, usize) {
-    let mut agents = vec![false; problem.agents().len()];
-    let mut tasks = 0;
-    for t in 0..problem.tasks().len() {
-        let skilled = problem.skilled_agents(TaskId::from_index(t));
-        if skilled.len() > 1 {
-            tasks += 1;
-            for a in skilled {
-                agents[a.index()] = true;
-            }
-        }
-    }
-    (tasks, agents.iter().filter(|&&a| a).count())
+    // Counted once, when the problem is validated: the search reads it for
+    // every candidate.
+    problem.shared_choices()
 }
 
 /// [`diversity_term`] of the schedule that `lists` (indexed by agent)
