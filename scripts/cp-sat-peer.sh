@@ -1,5 +1,5 @@
 #!/bin/sh
-# Runs scripts/cp_sat_peer.py (OR-Tools CP-SAT on a proficio problem file) with an interpreter
+# Runs crates/proficio-lab/peer/cp_sat_peer.py (OR-Tools CP-SAT on a proficio problem file) with an interpreter
 # that has ortools. The first run creates a virtual environment in target/cp-sat-venv and
 # installs ortools from PyPI into it; later runs reuse it. Arguments go to the script, e.g.
 #
@@ -19,4 +19,4 @@ if [ "${1:-}" = "--setup" ]; then
     echo "$venv/bin/python"
     exit 0
 fi
-exec "$venv/bin/python" "$root/scripts/cp_sat_peer.py" "$@"
+exec "$venv/bin/python" "$root/crates/proficio-lab/peer/cp_sat_peer.py" "$@"

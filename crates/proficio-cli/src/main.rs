@@ -5,9 +5,7 @@ mod args;
 mod commands;
 mod failure;
 mod input;
-mod plot;
 mod render;
-mod report;
 
 use std::io::Write;
 use std::process::ExitCode;

@@ -1,24 +1,22 @@
 //! `proficio study analyze`: the makespan-improvement analysis of recorded
-//! study data, and the report writing that `proficio experiment study` shares
-//! ([`write_study_report`] and its parts).
+//! study data as terminal tables or JSON, and its report (`proficio-lab`'s
+//! study report) with `--out`.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
-use std::path::Path;
 
-use plotters::prelude::*;
-use proficio::stats::{KruskalWallis, ShapiroWilk};
-use proficio::study::{self, MakespanSource, Outcome, StrategyPair, StudyAnalysis};
+use proficio::study::{self, StudyAnalysis};
+use proficio_lab::study_report::{
+    IMPROVEMENT_PLOT, MAKESPAN_PLOT, improvement_cells, kruskal_text, makespan_text,
+    normality_text, p_text, pair_text, round_cell, round_numbers, seconds, write_study_report,
+};
 
 use crate::args::{StudyAnalyzeArgs, StudyCommand};
-use proficio::stats::percentile;
 
 use crate::commands::print_json;
 use crate::failure::{Failure, display_name};
 use crate::input::{in_file, read_text};
-use crate::plot::{Series, line_chart_whole_x};
 use crate::render::{num, table};
-use crate::report::{prepare_out, write_file};
 
 /// Runs a `study` subcommand.
 pub fn run(command: &StudyCommand) -> Result<(), Failure> {
@@ -49,308 +47,6 @@ fn analyze(args: &StudyAnalyzeArgs) -> Result<(), Failure> {
         );
     }
     Ok(())
-}
-
-/// The file name of the makespan-by-round line plot.
-pub(crate) const MAKESPAN_PLOT: &str = "makespan-by-round.svg";
-/// The file name of the improvement box plot.
-pub(crate) const IMPROVEMENT_PLOT: &str = "improvement.svg";
-
-/// Writes `report.md` (titled `title`, `preamble` under the title), `results.csv`
-/// and the two plots into `dir`, creating it if needed.
-pub(crate) fn write_study_report(
-    dir: &Path,
-    analysis: &StudyAnalysis,
-    title: &str,
-    preamble: &str,
-) -> Result<(), Failure> {
-    prepare_out(dir)?;
-    write_file(dir, "results.csv", &study::sessions_csv(analysis))?;
-    let plots = write_plots(dir, analysis, "")?;
-    let mut report = format!("# {title}\n\n");
-    if !preamble.is_empty() {
-        let _ = writeln!(report, "{}\n", preamble.trim_end());
-    }
-    report.push_str(&markdown_sections(analysis, &plots, "##"));
-    write_file(dir, "report.md", &report)
-}
-
-/// The plots written for one analysis: file names, `None` where there was nothing to plot.
-pub(crate) struct StudyPlots {
-    /// The average makespan by round per strategy.
-    pub makespan: Option<String>,
-    /// The improvement per strategy.
-    pub improvement: Option<String>,
-}
-
-/// Writes `{prefix}makespan-by-round.svg` and `{prefix}improvement.svg` into
-/// `dir` (a plot with nothing to show is not written).
-pub(crate) fn write_plots(
-    dir: &Path,
-    analysis: &StudyAnalysis,
-    prefix: &str,
-) -> Result<StudyPlots, Failure> {
-    let mut plots = StudyPlots {
-        makespan: None,
-        improvement: None,
-    };
-    if let Some(svg) = makespan_plot(analysis)? {
-        let name = format!("{prefix}{MAKESPAN_PLOT}");
-        write_file(dir, &name, &svg)?;
-        plots.makespan = Some(name);
-    }
-    if let Some(svg) = improvement_plot(analysis)? {
-        let name = format!("{prefix}{IMPROVEMENT_PLOT}");
-        write_file(dir, &name, &svg)?;
-        plots.improvement = Some(name);
-    }
-    Ok(plots)
-}
-
-fn svg_error(e: impl std::fmt::Display) -> Failure {
-    Failure::Output(std::io::Error::other(e.to_string()))
-}
-
-/// The average makespan by round, one line per strategy (like the paper's figure).
-pub(crate) fn makespan_plot(analysis: &StudyAnalysis) -> Result<Option<String>, Failure> {
-    let series: Vec<Series> = analysis
-        .strategies
-        .iter()
-        .map(|s| Series {
-            name: format!("{} ({} sessions)", s.strategy, s.sessions),
-            points: s
-                .by_round
-                .iter()
-                .map(|r| (f64::from(r.round), r.mean))
-                .collect(),
-        })
-        .collect();
-    if series.iter().all(|s| s.points.is_empty()) {
-        return Ok(None);
-    }
-    line_chart_whole_x(
-        "Average makespan by round",
-        "round",
-        "mean makespan (s)",
-        &series,
-    )
-    .map(Some)
-    .map_err(svg_error)
-}
-
-const COLOURS: [RGBColor; 4] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-];
-
-/// Box plots of the improvement per strategy, with each session as a point:
-/// the box from the lower to the upper quartile (linear interpolation, R's
-/// default), the median, and Tukey's whiskers to the most extreme sessions
-/// within 1.5 interquartile ranges of the box.
-pub(crate) fn improvement_plot(analysis: &StudyAnalysis) -> Result<Option<String>, Failure> {
-    let groups: Vec<(String, Vec<f64>)> = analysis
-        .strategies
-        .iter()
-        .map(|s| {
-            let values: Vec<f64> = analysis
-                .sessions
-                .iter()
-                .filter(|x| x.strategy == s.strategy)
-                .filter_map(|x| x.improvement)
-                .collect();
-            (s.strategy.clone(), values)
-        })
-        .filter(|(_, v)| !v.is_empty())
-        .collect();
-    if groups.is_empty() {
-        return Ok(None);
-    }
-    let all = groups.iter().flat_map(|g| g.1.iter().copied());
-    let (lo, hi) = all.fold((0.0f64, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    if !(hi - lo).is_finite() {
-        // The library bounds makespans; never hand plotters an infinite range.
-        return Ok(None);
-    }
-    let pad = 0.08 * (hi - lo).max(1.0);
-    let k = groups.len();
-    let labels: Vec<String> = groups.iter().map(|g| g.0.clone()).collect();
-    let mut svg = String::new();
-    {
-        let width = (240 + 160 * k as u32).max(560);
-        let root = SVGBackend::with_string(&mut svg, (width, 520)).into_drawing_area();
-        root.fill(&WHITE).map_err(svg_error)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "Makespan improvement, first round minus last",
-                ("sans-serif", 20),
-            )
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(72)
-            .build_cartesian_2d(-0.5..k as f64 - 0.5, (lo - pad)..(hi + pad))
-            .map_err(svg_error)?;
-        chart
-            .configure_mesh()
-            .x_desc("strategy")
-            .y_desc("seconds faster in the last round")
-            // At most k ticks on a range of length k: they fall on the integers.
-            .x_labels(k)
-            .x_label_formatter(&|x| {
-                let i = x.round();
-                if (x - i).abs() < 1e-9 && i >= 0.0 && (i as usize) < labels.len() {
-                    labels[i as usize].clone()
-                } else {
-                    String::new()
-                }
-            })
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(svg_error)?;
-        // The zero line: above it a session got faster.
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(-0.5, 0.0), (k as f64 - 0.5, 0.0)],
-                BLACK.mix(0.3),
-            )))
-            .map_err(svg_error)?;
-        for (i, (_, values)) in groups.iter().enumerate() {
-            let colour = COLOURS[i % COLOURS.len()];
-            let x = i as f64;
-            let (q1, median, q3) = (
-                percentile(values, 0.25),
-                percentile(values, 0.5),
-                percentile(values, 0.75),
-            );
-            let fence = 1.5 * (q3 - q1);
-            let low = values
-                .iter()
-                .copied()
-                .filter(|&v| v >= q1 - fence)
-                .fold(q1, f64::min);
-            let high = values
-                .iter()
-                .copied()
-                .filter(|&v| v <= q3 + fence)
-                .fold(q3, f64::max);
-            let (half, cap) = (0.18, 0.08);
-            let style = colour.stroke_width(2);
-            let lines = [
-                vec![(x - half, median), (x + half, median)],
-                vec![(x, q3), (x, high)],
-                vec![(x, q1), (x, low)],
-                vec![(x - cap, high), (x + cap, high)],
-                vec![(x - cap, low), (x + cap, low)],
-            ];
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(x - half, q1), (x + half, q3)],
-                    colour.stroke_width(2),
-                )))
-                .map_err(svg_error)?;
-            chart
-                .draw_series(lines.into_iter().map(|l| PathElement::new(l, style)))
-                .map_err(svg_error)?;
-            chart
-                .draw_series(
-                    values
-                        .iter()
-                        .map(|&v| Circle::new((x, v), 3, colour.mix(0.8).filled())),
-                )
-                .map_err(svg_error)?;
-        }
-        root.present().map_err(svg_error)?;
-    }
-    Ok(Some(svg))
-}
-
-/// A p-value for reading: 4 decimals, or 3 significant digits below 0.001.
-fn p_text(p: f64) -> String {
-    if p < 0.001 {
-        format!("{p:.2e}")
-    } else {
-        format!("{p:.4}")
-    }
-}
-
-fn seconds(v: f64) -> String {
-    format!("{v:.1}")
-}
-
-fn sd_text(sd: Option<f64>) -> String {
-    sd.map(seconds).unwrap_or_else(|| "-".into())
-}
-
-fn makespan_text(analysis: &StudyAnalysis) -> &'static str {
-    match analysis.makespan_from {
-        MakespanSource::Finish => "its latest finish",
-        MakespanSource::Durations => "the largest sum of one agent's durations in it",
-    }
-}
-
-fn normality_text(outcome: &Outcome<ShapiroWilk>) -> String {
-    match (&outcome.result, &outcome.reason) {
-        (Some(sw), _) => format!(
-            "W = {:.4}, p = {} ({} sessions){}",
-            sw.w,
-            p_text(sw.p),
-            sw.n,
-            if sw.p < 0.05 {
-                ": not normal at the 5% level, so the rank tests below are the ones to read"
-            } else {
-                ""
-            }
-        ),
-        (None, reason) => reason.clone().unwrap_or_default(),
-    }
-}
-
-fn kruskal_text(outcome: &Outcome<KruskalWallis>) -> String {
-    match (&outcome.result, &outcome.reason) {
-        (Some(kw), _) => format!(
-            "H = {:.3}, df = {}, p = {} ({} sessions)",
-            kw.h,
-            kw.df,
-            p_text(kw.p),
-            kw.n
-        ),
-        (None, reason) => reason.clone().unwrap_or_default(),
-    }
-}
-
-fn round_numbers(analysis: &StudyAnalysis) -> Vec<u32> {
-    let mut rounds: Vec<u32> = analysis
-        .strategies
-        .iter()
-        .flat_map(|s| s.by_round.iter().map(|r| r.round))
-        .collect();
-    rounds.sort_unstable();
-    rounds.dedup();
-    rounds
-}
-
-/// `mean ± sd` of a strategy's round, `-` when it has none.
-fn round_cell(strategy: &study::StrategyResult, round: u32) -> String {
-    match strategy.by_round.iter().find(|r| r.round == round) {
-        Some(r) => match r.sd {
-            Some(sd) => format!("{:.1} ± {:.1}", r.mean, sd),
-            None => format!("{:.1}", r.mean),
-        },
-        None => "-".into(),
-    }
-}
-
-fn improvement_cells(strategy: &study::StrategyResult) -> [String; 4] {
-    match &strategy.improvement {
-        Some(i) => [
-            i.n.to_string(),
-            seconds(i.mean),
-            seconds(i.median),
-            sd_text(i.sd),
-        ],
-        None => ["0".into(), "-".into(), "-".into(), "-".into()],
-    }
 }
 
 /// The analysis as terminal tables.
@@ -451,127 +147,12 @@ fn tables(analysis: &StudyAnalysis) -> String {
     out
 }
 
-fn pair_text(pair: &StrategyPair) -> String {
-    format!("{} vs {}", pair.a, pair.b)
-}
-
-/// Text for a markdown table cell.
-fn md(text: &str) -> String {
-    text.replace('|', "\\|").replace('\n', " ")
-}
-
-/// The analysis as markdown sections under headings of `level` (`"##"`, ...),
-/// with the plots of [`write_plots`] linked.
-pub(crate) fn markdown_sections(
-    analysis: &StudyAnalysis,
-    plots: &StudyPlots,
-    level: &str,
-) -> String {
-    let mut r = String::new();
-    let _ = writeln!(
-        r,
-        "{} jobs in {} sessions of {} strategies. A round's makespan is {}; a session's \
-         improvement is the makespan of its first round minus that of its last (seconds, \
-         positive: faster). *Pairs tried* counts the distinct (agent, task) pairs of a session. \
-         Per-session figures are in `results.csv`.\n",
-        analysis.rows,
-        analysis.sessions.len(),
-        analysis.strategies.len(),
-        makespan_text(analysis)
-    );
-
-    let _ = writeln!(r, "{level} Makespan by round\n");
-    let rounds = round_numbers(analysis);
-    let _ = write!(r, "| strategy | sessions |");
-    for round in &rounds {
-        let _ = write!(r, " round {round} |");
-    }
-    let _ = write!(r, "\n| --- | ---: |");
-    for _ in &rounds {
-        let _ = write!(r, " ---: |");
-    }
-    r.push('\n');
-    for s in &analysis.strategies {
-        let _ = write!(r, "| {} | {} |", md(&s.strategy), s.sessions);
-        for &round in &rounds {
-            let _ = write!(r, " {} |", round_cell(s, round));
-        }
-        r.push('\n');
-    }
-    let _ = writeln!(r, "\nMean ± sample sd of the sessions' makespans (s).\n");
-    if let Some(name) = &plots.makespan {
-        let _ = writeln!(r, "![average makespan by round]({name})\n");
-    }
-
-    let _ = writeln!(r, "{level} Improvement from the first round to the last\n");
-    let _ = writeln!(
-        r,
-        "| strategy | sessions with 2+ rounds | mean (s) | median (s) | sd (s) | pairs tried (mean) |"
-    );
-    let _ = writeln!(r, "| --- | ---: | ---: | ---: | ---: | ---: |");
-    for s in &analysis.strategies {
-        let [n, mean, median, sd] = improvement_cells(s);
-        let _ = writeln!(
-            r,
-            "| {} | {n} | {mean} | {median} | {sd} | {:.1} |",
-            md(&s.strategy),
-            s.mean_pairs
-        );
-    }
-    r.push('\n');
-    if let Some(name) = &plots.improvement {
-        let _ = writeln!(r, "![makespan improvement per strategy]({name})\n");
-    }
-
-    let _ = writeln!(r, "{level} Tests\n");
-    let _ = writeln!(
-        r,
-        "- Normality of the residuals of the linear model improvement ~ strategy (each \
-         improvement minus its strategy's mean), Shapiro-Wilk: {}.",
-        normality_text(&analysis.residual_normality)
-    );
-    let _ = writeln!(
-        r,
-        "- Kruskal-Wallis rank sum test of the improvement across strategies (tie-corrected): {}.",
-        kruskal_text(&analysis.kruskal_wallis)
-    );
-    match (&analysis.dunn.result, &analysis.dunn.reason) {
-        (Some(pairs), _) => {
-            let _ = writeln!(
-                r,
-                "- Dunn's pairwise tests on the same ranks (two-sided, Holm-adjusted; z > 0: the \
-                 first strategy improved more):\n"
-            );
-            let _ = writeln!(r, "| strategies | z | p | p (Holm) |");
-            let _ = writeln!(r, "| --- | ---: | ---: | ---: |");
-            for pair in pairs {
-                let _ = writeln!(
-                    r,
-                    "| {} | {:+.3} | {} | {} |",
-                    md(&pair_text(pair)),
-                    pair.z,
-                    p_text(pair.p),
-                    p_text(pair.p_holm)
-                );
-            }
-        }
-        (None, reason) => {
-            let _ = writeln!(
-                r,
-                "- Dunn's pairwise tests: {}.",
-                reason.clone().unwrap_or_default()
-            );
-        }
-    }
-    r.push('\n');
-    r
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn analysis() -> StudyAnalysis {
+    #[test]
+    fn the_tables_hold_the_tests() {
         let mut csv = String::from("session,strategy,round,agent,task,duration\n");
         for (s, strategy, first, last) in [
             ("a1", "explore", 100, 70),
@@ -584,35 +165,9 @@ mod tests {
             let _ = writeln!(csv, "{s},{strategy},1,ann,weld,{first}");
             let _ = writeln!(csv, "{s},{strategy},2,ann,weld,{last}");
         }
-        study::analyze(&study::parse_study_csv(&csv).unwrap()).unwrap()
-    }
-
-    #[test]
-    fn plots_are_svg() {
-        let a = analysis();
-        let line = makespan_plot(&a).unwrap().unwrap();
-        assert!(line.starts_with("<svg") && line.contains("explore (3 sessions)"));
-        let boxes = improvement_plot(&a).unwrap().unwrap();
-        assert!(boxes.starts_with("<svg") && boxes.contains("exploit"));
-    }
-
-    #[test]
-    fn report_parts_hold_the_figures() {
-        let a = analysis();
-        let plots = StudyPlots {
-            makespan: Some("m.svg".into()),
-            improvement: None,
-        };
-        let md = markdown_sections(&a, &plots, "##");
-        assert!(
-            md.contains("| explore | 3 | 105.0 ± 5.0 | 75.0 ± 5.0 |"),
-            "{md}"
-        );
-        assert!(md.contains("![average makespan by round](m.svg)"));
-        assert!(md.contains("Kruskal-Wallis") && md.contains("| explore vs exploit |"));
-        let text = tables(&a);
+        let analysis = study::analyze(&study::parse_study_csv(&csv).unwrap()).unwrap();
+        let text = tables(&analysis);
         assert!(text.contains("Dunn's tests") && text.contains("explore vs exploit"));
-        assert_eq!(p_text(0.01234), "0.0123");
-        assert_eq!(p_text(0.0001234), "1.23e-4");
+        assert!(text.contains("a1") && text.contains("30.0"), "{text}");
     }
 }

@@ -2,9 +2,9 @@
 //! problems (anytime curves, evaluations per second, robust schedules found).
 
 use std::fmt::Write as _;
+use std::path::PathBuf;
 use std::time::Duration;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use proficio::generate::{GeneratorConfig, generate};
 use proficio::search::evolution::SearchResult;
 use proficio::search::greedy::earliest_deadline_first;
@@ -12,14 +12,60 @@ use proficio::search::objective::{Objective, Scorer};
 use proficio::search::solve::{SolveConfig, solve, start_from};
 use proficio::{Plan, Problem};
 
-use super::peer::{self, Peer};
+use crate::peer::{self, Peer, PeerSettings};
 use proficio::benchmarks::noisy_benchmark;
 use proficio::stats::{mean, percentile};
 
-use crate::args::{PeerArg, SearchExperimentArgs};
-use crate::failure::Failure;
-use crate::plot::{Series, line_chart};
+use crate::chart::{Series, line_chart};
 use crate::report::{prepare_out, write_file};
+use crate::{LabError, Progress};
+
+/// The settings of the search experiment (`proficio experiment search`).
+#[derive(Clone, Debug)]
+pub struct SearchExperiment {
+    /// Directory for report.md, results.csv and the plots (created if missing).
+    pub out: PathBuf,
+    /// Problems per shape.
+    pub problems: usize,
+    /// Seconds of search per problem.
+    pub time_limit: f64,
+    /// Base seed.
+    pub seed: u64,
+    /// A peer solver to compare with on the same problems and time limits.
+    pub peer: Option<PeerSolver>,
+    /// Multiplies the peer comparison's time limits.
+    pub peer_time_scale: f64,
+    /// Problems per size in the peer comparison (`None`: `problems`).
+    pub peer_problems: Option<usize>,
+    /// CP-SAT's workers, and the search's threads, in the peer comparison.
+    pub peer_workers: usize,
+    /// The Python interpreter that runs the peer (`None`: `$PROFICIO_PYTHON`, else a
+    /// virtual environment created on first use; see [`Peer::prepare`]).
+    pub python: Option<PathBuf>,
+    /// Only the peer comparison.
+    pub peer_only: bool,
+}
+
+impl SearchExperiment {
+    /// The settings of the peer comparison.
+    pub fn peer_settings(&self) -> PeerSettings {
+        PeerSettings {
+            out: self.out.clone(),
+            problems: self.peer_problems.unwrap_or(self.problems),
+            time_scale: self.peer_time_scale,
+            workers: self.peer_workers,
+            python: self.python.clone(),
+            seed: self.seed,
+        }
+    }
+}
+
+/// A peer solver of the search experiment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PeerSolver {
+    /// Google OR-Tools' CP-SAT, from PyPI.
+    CpSat,
+}
 
 /// Problem shapes: jobs and agents.
 const SHAPES: [(usize, usize); 6] = [(10, 2), (20, 3), (50, 3), (100, 5), (500, 10), (1000, 20)];
@@ -46,13 +92,13 @@ struct Run {
 /// The search as `proficio solve` runs it (lambda 0, the bound's quantile as
 /// the makespan term, from the earliest-deadline-first schedule), so that what
 /// improves `solve` shows in the experiment.
-fn search(problem: &Problem, time_limit: f64, seed: u64) -> Result<SearchResult, Failure> {
+fn search(problem: &Problem, time_limit: f64, seed: u64) -> Result<SearchResult, LabError> {
     let config = SolveConfig {
         time_limit,
         seed,
         ..SolveConfig::default()
     };
-    let usage = |e: proficio::search::solve::SolveError| Failure::Usage(e.to_string());
+    let usage = |e: proficio::search::solve::SolveError| LabError::Usage(e.to_string());
     let start = start_from(problem, None, &[]).map_err(usage)?;
     Ok(solve(problem, &config, start, &mut |_| {})
         .map_err(usage)?
@@ -60,12 +106,12 @@ fn search(problem: &Problem, time_limit: f64, seed: u64) -> Result<SearchResult,
 }
 
 fn one(
-    args: &SearchExperimentArgs,
+    settings: &SearchExperiment,
     jobs: usize,
     agents: usize,
     index: usize,
-) -> Result<Run, Failure> {
-    let seed = args.seed * 7_919 + (jobs as u64) * 101 + index as u64;
+) -> Result<Run, LabError> {
+    let seed = settings.seed * 7_919 + (jobs as u64) * 101 + index as u64;
     let config = GeneratorConfig {
         jobs,
         agents,
@@ -75,8 +121,8 @@ fn one(
         .expect("generated problems are valid");
     let start = earliest_deadline_first(&problem);
     let start_score = Scorer::default().score(&problem, &start, &Objective::default());
-    let limit = Duration::from_secs_f64(args.time_limit);
-    let result = search(&problem, args.time_limit, seed)?;
+    let limit = Duration::from_secs_f64(settings.time_limit);
+    let result = search(&problem, settings.time_limit, seed)?;
     let curve = CHECKPOINTS
         .iter()
         .map(|&f| {
@@ -155,12 +201,12 @@ struct PaddedRun {
 /// padded to `mean + z sd` (rounded up), `z` the normal quantile at
 /// `1 - risk`; both schedules are judged by Monte Carlo on the noisy problem.
 fn padded_one(
-    args: &SearchExperimentArgs,
+    settings: &SearchExperiment,
     tasks: usize,
     index: usize,
-) -> Result<PaddedRun, Failure> {
+) -> Result<PaddedRun, LabError> {
     use proficio::search::exact::milp;
-    let seed = args.seed * 15_485_863 + (tasks as u64) * 17 + index as u64;
+    let seed = settings.seed * 15_485_863 + (tasks as u64) * 17 + index as u64;
     let noisy = noisy_benchmark(tasks, seed);
     let z = proficio::normal::inverse_sf(noisy.risk);
     let mut padded = noisy.clone();
@@ -174,9 +220,9 @@ fn padded_one(
     let padded = Problem::from_file(padded).expect("a padded benchmark is valid");
     let judge =
         |schedule: &proficio::Schedule| proficio::montecarlo::judge(&noisy, schedule, 20_000, seed);
-    let found = search(&noisy, args.time_limit, seed)?;
+    let found = search(&noisy, settings.time_limit, seed)?;
     let (search_q, search_all_met) = judge(&found.best.schedule);
-    let exact = milp(&padded, Duration::from_secs_f64(10.0 * args.time_limit)).ok();
+    let exact = milp(&padded, Duration::from_secs_f64(10.0 * settings.time_limit)).ok();
     let padded_schedule = exact
         .as_ref()
         .and_then(|o| o.solution())
@@ -198,13 +244,17 @@ fn padded_one(
     })
 }
 
-fn exact_one(args: &SearchExperimentArgs, tasks: usize, index: usize) -> Result<ExactRun, Failure> {
+fn exact_one(
+    settings: &SearchExperiment,
+    tasks: usize,
+    index: usize,
+) -> Result<ExactRun, LabError> {
     use proficio::benchmarks::hri_benchmark;
     use proficio::search::exact::milp;
-    let seed = args.seed * 104_729 + (tasks as u64) * 131 + index as u64;
+    let seed = settings.seed * 104_729 + (tasks as u64) * 131 + index as u64;
     let problem = Problem::from_file(hri_benchmark(tasks, seed)).expect("benchmarks are valid");
-    let limit = Duration::from_secs_f64(args.time_limit);
-    let found = search(&problem, args.time_limit, seed)?;
+    let limit = Duration::from_secs_f64(settings.time_limit);
+    let found = search(&problem, settings.time_limit, seed)?;
     let makespan = Plan::new(&problem, &found.best.schedule)
         .expected_timing()
         .makespan;
@@ -233,90 +283,90 @@ fn exact_one(args: &SearchExperimentArgs, tasks: usize, index: usize) -> Result<
 }
 
 /// Runs the experiment and writes the report.
-pub fn run(args: &SearchExperimentArgs) -> Result<(), Failure> {
-    if args.problems == 0 || !(args.time_limit.is_finite() && args.time_limit > 0.0) {
-        return Err(Failure::Usage(
+pub fn run(settings: &SearchExperiment, progress: &dyn Progress) -> Result<(), LabError> {
+    if settings.problems == 0 || !(settings.time_limit.is_finite() && settings.time_limit > 0.0) {
+        return Err(LabError::Usage(
             "--problems must be at least 1 and --time-limit positive".into(),
         ));
     }
-    if args.peer_problems == Some(0)
-        || !(args.peer_time_scale.is_finite() && args.peer_time_scale > 0.0)
+    if settings.peer_problems == Some(0)
+        || !(settings.peer_time_scale.is_finite() && settings.peer_time_scale > 0.0)
     {
-        return Err(Failure::Usage(
+        return Err(LabError::Usage(
             "--peer-problems must be at least 1 and --peer-time-scale positive".into(),
         ));
     }
-    if args.peer_only && args.peer.is_none() {
-        return Err(Failure::Usage("--peer-only needs --peer".into()));
+    if settings.peer_only && settings.peer.is_none() {
+        return Err(LabError::Usage("--peer-only needs --peer".into()));
     }
-    prepare_out(&args.out)?;
+    prepare_out(&settings.out)?;
     // The peer is checked before any table runs, so that a missing Python
     // fails at once rather than after minutes of search.
-    let peer = match args.peer {
-        Some(PeerArg::CpSat) => Some(Peer::prepare(args)?),
+    let peer = match settings.peer {
+        Some(PeerSolver::CpSat) => Some(Peer::prepare(&settings.peer_settings())?),
         None => None,
     };
-    let own = if args.peer_only {
+    let own = if settings.peer_only {
         0
     } else {
-        (SHAPES.len() + BENCHMARK_TASKS.len() + PADDED_TASKS.len()) * args.problems
+        (SHAPES.len() + BENCHMARK_TASKS.len() + PADDED_TASKS.len()) * settings.problems
     };
-    let peers = if peer.is_some() { peer::count(args) } else { 0 };
-    let bar = ProgressBar::new((own + peers) as u64).with_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} searches ({msg})")
-            .expect("a valid template")
-            .progress_chars("=> "),
-    );
+    let peers = if peer.is_some() {
+        peer::count(&settings.peer_settings())
+    } else {
+        0
+    };
+    progress.begin((own + peers) as u64, "searches");
     let mut runs = Vec::new();
     let mut exact_runs = Vec::new();
     let mut padded_runs = Vec::new();
-    if !args.peer_only {
+    if !settings.peer_only {
         for &(jobs, agents) in &SHAPES {
-            for i in 0..args.problems {
-                bar.set_message(format!("{jobs} jobs, {agents} agents"));
-                runs.push(one(args, jobs, agents, i)?);
-                bar.inc(1);
+            for i in 0..settings.problems {
+                progress.message(&format!("{jobs} jobs, {agents} agents"));
+                runs.push(one(settings, jobs, agents, i)?);
+                progress.advance();
             }
         }
         for &tasks in &BENCHMARK_TASKS {
-            for i in 0..args.problems {
-                bar.set_message(format!("benchmark-shaped, {tasks} tasks, exact solver"));
-                exact_runs.push(exact_one(args, tasks, i)?);
-                bar.inc(1);
+            for i in 0..settings.problems {
+                progress.message(&format!("benchmark-shaped, {tasks} tasks, exact solver"));
+                exact_runs.push(exact_one(settings, tasks, i)?);
+                progress.advance();
             }
         }
         for &tasks in &PADDED_TASKS {
-            for i in 0..args.problems {
-                bar.set_message(format!(
+            for i in 0..settings.problems {
+                progress.message(&format!(
                     "noisy benchmark-shaped, {tasks} tasks, padded exact"
                 ));
-                padded_runs.push(padded_one(args, tasks, i)?);
-                bar.inc(1);
+                padded_runs.push(padded_one(settings, tasks, i)?);
+                progress.advance();
             }
         }
     }
     let comparison = match &peer {
-        Some(peer) => Some(peer::run(peer, args, &bar)?),
+        Some(peer) => Some(peer::run(peer, &settings.peer_settings(), progress)?),
         None => None,
     };
-    bar.finish_and_clear();
+    progress.finish();
 
     let mut report = String::new();
     let _ = writeln!(report, "# The search compared\n");
     let _ = writeln!(
         report,
         "Command: `proficio experiment search --out {} --problems {} --time-limit {} --seed {}{}`\n",
-        args.out.display(),
-        args.problems,
-        args.time_limit,
-        args.seed,
-        peer_flags(args)
+        settings.out.display(),
+        settings.problems,
+        settings.time_limit,
+        settings.seed,
+        peer_flags(settings)
     );
-    if !args.peer_only {
-        own_tables(args, &runs, &exact_runs, &padded_runs, &mut report)?;
+    if !settings.peer_only {
+        own_tables(settings, &runs, &exact_runs, &padded_runs, &mut report)?;
     }
     let mut written = vec!["results.csv", "exact.csv", "anytime.svg"];
-    if args.peer_only {
+    if settings.peer_only {
         written.clear();
     }
     if let Some(comparison) = &comparison {
@@ -326,17 +376,17 @@ pub fn run(args: &SearchExperimentArgs) -> Result<(), Failure> {
             (
                 large.iter().filter(|r| r.robust).count(),
                 large.len(),
-                args.time_limit,
+                settings.time_limit,
             )
         });
         comparison.report(&mut report, shapes_1000);
-        write_file(&args.out, "peer.csv", &comparison.csv())?;
+        write_file(&settings.out, "peer.csv", &comparison.csv())?;
         written.push("peer.csv");
     }
-    write_file(&args.out, "report.md", &report)?;
+    write_file(&settings.out, "report.md", &report)?;
     eprintln!(
         "proficio: wrote {}{}",
-        args.out.join("report.md").display(),
+        settings.out.join("report.md").display(),
         if written.is_empty() {
             String::new()
         } else {
@@ -347,16 +397,19 @@ pub fn run(args: &SearchExperimentArgs) -> Result<(), Failure> {
 }
 
 /// The flags of the peer comparison, as the report's command line shows them.
-fn peer_flags(args: &SearchExperimentArgs) -> String {
-    let Some(PeerArg::CpSat) = args.peer else {
+fn peer_flags(settings: &SearchExperiment) -> String {
+    let Some(PeerSolver::CpSat) = settings.peer else {
         return String::new();
     };
-    let mut flags = format!(" --peer cp-sat --peer-time-scale {}", args.peer_time_scale);
-    if let Some(n) = args.peer_problems {
+    let mut flags = format!(
+        " --peer cp-sat --peer-time-scale {}",
+        settings.peer_time_scale
+    );
+    if let Some(n) = settings.peer_problems {
         let _ = write!(flags, " --peer-problems {n}");
     }
-    let _ = write!(flags, " --peer-workers {}", args.peer_workers);
-    if args.peer_only {
+    let _ = write!(flags, " --peer-workers {}", settings.peer_workers);
+    if settings.peer_only {
         flags.push_str(" --peer-only");
     }
     flags
@@ -365,12 +418,12 @@ fn peer_flags(args: &SearchExperimentArgs) -> String {
 /// The shapes table, the MILP comparison and the padded comparison, with
 /// their CSV files and the anytime plot.
 fn own_tables(
-    args: &SearchExperimentArgs,
+    settings: &SearchExperiment,
     runs: &[Run],
     exact_runs: &[ExactRun],
     padded_runs: &[PaddedRun],
     report: &mut String,
-) -> Result<(), Failure> {
+) -> Result<(), LabError> {
     let mut csv = String::from(
         "jobs,agents,seed,start_z,final_z,improvement,robust,first_robust_s,evaluations,seconds,evaluations_per_second,mc_quantile95\n",
     );
@@ -392,14 +445,14 @@ fn own_tables(
             r.mc_quantile
         );
     }
-    write_file(&args.out, "results.csv", &csv)?;
+    write_file(&settings.out, "results.csv", &csv)?;
 
     let _ = writeln!(
         report,
         "{} generated problems per shape (`proficio generate`), lambda = 0, the makespan term the \
          bound's 95% quantile, each searched for {} s from the earliest-deadline-first schedule \
          on the machine's threads (2 cores). Improvement is `1 - z_final / z_start`.\n",
-        args.problems, args.time_limit
+        settings.problems, settings.time_limit
     );
     let _ = writeln!(
         report,
@@ -436,7 +489,7 @@ fn own_tables(
                 .enumerate()
                 .map(|(k, &f)| {
                     let v: Vec<f64> = of.iter().map(|r| r.curve[k]).collect();
-                    (f * args.time_limit, 100.0 * mean(&v))
+                    (f * settings.time_limit, 100.0 * mean(&v))
                 })
                 .collect(),
         });
@@ -448,8 +501,8 @@ fn own_tables(
         &series,
         false,
     )
-    .map_err(|e| Failure::Output(std::io::Error::other(e)))?;
-    write_file(&args.out, "anytime.svg", &svg)?;
+    .map_err(|e| LabError::Output(std::io::Error::other(e)))?;
+    write_file(&settings.out, "anytime.svg", &svg)?;
     let _ = writeln!(report, "\n![anytime curves](anytime.svg)\n");
 
     let _ = writeln!(
@@ -459,7 +512,7 @@ fn own_tables(
          durations 15 to 100 that differ per agent, minimum waits, absolute deadlines). The \
          search runs {} s; the MILP (good_lp with microlp) gets ten times that on up to 20 \
          tasks and the same time beyond. Gap is `(search - exact) / exact` on the makespan.\n",
-        args.time_limit
+        settings.time_limit
     );
     let _ = writeln!(
         report,
@@ -485,7 +538,7 @@ fn own_tables(
             r.exact_seconds
         );
     }
-    write_file(&args.out, "exact.csv", &csv_exact)?;
+    write_file(&settings.out, "exact.csv", &csv_exact)?;
     for &tasks in &BENCHMARK_TASKS {
         let of: Vec<&ExactRun> = exact_runs.iter().filter(|r| r.tasks == tasks).collect();
         let gaps: Vec<f64> = of

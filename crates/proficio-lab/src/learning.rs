@@ -2,8 +2,8 @@
 //! model against updated models), with our estimators beside the paper's filter.
 
 use std::fmt::Write as _;
+use std::path::PathBuf;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::*;
 use proficio::learning::experiment::{
     InstanceResult, Model, ModelSummary, ProtocolConfig, models, run_instance, summarize,
@@ -11,10 +11,28 @@ use proficio::learning::experiment::{
 use proficio::stats::{median, wilcoxon_signed_rank};
 use rayon::prelude::*;
 
-use crate::args::LearningExperimentArgs;
-use crate::failure::Failure;
-use crate::plot::{Series, line_chart};
+use crate::chart::{Series, line_chart};
 use crate::report::{prepare_out, write_file};
+use crate::{LabError, Progress};
+
+/// The settings of the learning experiment (`proficio experiment learning`).
+#[derive(Clone, Debug)]
+pub struct LearningExperiment {
+    /// Directory for report.md, results.csv and the plots (created if missing).
+    pub out: PathBuf,
+    /// Instances per class.
+    pub instances: usize,
+    /// People in each population.
+    pub population: usize,
+    /// Repetitions of the standard and noisy classes.
+    pub iterations: usize,
+    /// Noise multiplier of the noisy class.
+    pub noisy_scale: f64,
+    /// Bootstrap replicates of each prior.
+    pub bootstrap: usize,
+    /// Base seed.
+    pub seed: u64,
+}
 
 /// The paper's figures: median total error of the population model and of its
 /// updated model over 50 instances, seconds and percent of the total duration.
@@ -34,69 +52,74 @@ struct Class {
     summaries: Vec<ModelSummary>,
 }
 
-fn protocol(args: &LearningExperimentArgs, iterations: usize, noise: f64) -> ProtocolConfig {
+fn protocol(settings: &LearningExperiment, iterations: usize, noise: f64) -> ProtocolConfig {
     ProtocolConfig {
-        instances: args.instances,
-        population: args.population,
+        instances: settings.instances,
+        population: settings.population,
         population_iterations: iterations,
         iterations,
         noise_scale: noise,
-        seed: args.seed,
+        seed: settings.seed,
         prior: proficio::learning::PriorConfig {
-            bootstrap: args.bootstrap,
+            bootstrap: settings.bootstrap,
             ..proficio::learning::PriorConfig::default()
         },
         ..ProtocolConfig::default()
     }
 }
 
-fn svg_error(e: impl std::fmt::Display) -> Failure {
-    Failure::Output(std::io::Error::other(e.to_string()))
+fn svg_error(e: impl std::fmt::Display) -> LabError {
+    LabError::Output(std::io::Error::other(e.to_string()))
 }
 
 /// Runs the experiment and writes the report.
-pub fn run(args: &LearningExperimentArgs) -> Result<(), Failure> {
-    if args.instances < 2 || args.instances > 100_000 {
-        return Err(Failure::Usage(format!(
+pub fn run(settings: &LearningExperiment, progress: &dyn Progress) -> Result<(), LabError> {
+    if settings.instances < 2 || settings.instances > 100_000 {
+        return Err(LabError::Usage(format!(
             "--instances must lie in [2, 100000], found {}",
-            args.instances
+            settings.instances
         )));
     }
-    if args.population < proficio::learning::prior::MIN_PEOPLE || args.population > 10_000 {
-        return Err(Failure::Usage(format!(
+    if settings.population < proficio::learning::prior::MIN_PEOPLE || settings.population > 10_000 {
+        return Err(LabError::Usage(format!(
             "--population must lie in [{}, 10000], found {}",
             proficio::learning::prior::MIN_PEOPLE,
-            args.population
+            settings.population
         )));
     }
-    if args.iterations < proficio::learning::prior::MIN_REPETITIONS || args.iterations > 10_000 {
-        return Err(Failure::Usage(format!(
+    if settings.iterations < proficio::learning::prior::MIN_REPETITIONS
+        || settings.iterations > 10_000
+    {
+        return Err(LabError::Usage(format!(
             "--iterations must lie in [{}, 10000], found {}",
             proficio::learning::prior::MIN_REPETITIONS,
-            args.iterations
+            settings.iterations
         )));
     }
-    if args.bootstrap > 100_000 {
-        return Err(Failure::Usage(format!(
+    if settings.bootstrap > 100_000 {
+        return Err(LabError::Usage(format!(
             "--bootstrap must be at most 100000, found {}",
-            args.bootstrap
+            settings.bootstrap
         )));
     }
-    if !(args.noisy_scale.is_finite() && args.noisy_scale > 0.0 && args.noisy_scale <= 10.0) {
-        return Err(Failure::Usage(format!(
+    if !(settings.noisy_scale.is_finite()
+        && settings.noisy_scale > 0.0
+        && settings.noisy_scale <= 10.0)
+    {
+        return Err(LabError::Usage(format!(
             "--noisy-scale must lie in (0, 10], found {}",
-            args.noisy_scale
+            settings.noisy_scale
         )));
     }
-    prepare_out(&args.out)?;
+    prepare_out(&settings.out)?;
     let mut classes = vec![
         Class {
             name: "standard",
             description: format!(
                 "the paper's protocol: {} people x {} repetitions for the prior, a new person performs {}",
-                args.population, args.iterations, args.iterations
+                settings.population, settings.iterations, settings.iterations
             ),
-            config: protocol(args, args.iterations, 1.0),
+            config: protocol(settings, settings.iterations, 1.0),
             results: Vec::new(),
             summaries: Vec::new(),
         },
@@ -104,9 +127,9 @@ pub fn run(args: &LearningExperimentArgs) -> Result<(), Failure> {
             name: "noisy",
             description: format!(
                 "noisier people: the generator's noise sd times {}",
-                args.noisy_scale
+                settings.noisy_scale
             ),
-            config: protocol(args, args.iterations, args.noisy_scale),
+            config: protocol(settings, settings.iterations, settings.noisy_scale),
             results: Vec::new(),
             summaries: Vec::new(),
         },
@@ -115,41 +138,35 @@ pub fn run(args: &LearningExperimentArgs) -> Result<(), Failure> {
             description: format!(
                 "5 repetitions: {} people x 5 repetitions for the prior (the pilot study's shape), \
                  a new person performs 5",
-                args.population
+                settings.population
             ),
-            config: protocol(args, 5, 1.0),
+            config: protocol(settings, 5, 1.0),
             results: Vec::new(),
             summaries: Vec::new(),
         },
     ];
-    let total = (classes.len() * args.instances) as u64;
-    let bar = ProgressBar::new(total).with_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} instances ({msg}) eta {eta}",
-        )
-        .expect("a valid template")
-        .progress_chars("=> "),
-    );
+    let total = (classes.len() * settings.instances) as u64;
+    progress.begin(total, "instances");
     for class in &mut classes {
-        bar.set_message(class.name);
+        progress.message(class.name);
         let config = &class.config;
         let results: Result<Vec<InstanceResult>, _> = (0..config.instances)
             .into_par_iter()
             .map(|i| {
                 let r = run_instance(config, i);
-                bar.inc(1);
+                progress.advance();
                 r
             })
             .collect();
         class.results = results.map_err(|e| {
-            Failure::Output(std::io::Error::other(format!(
+            LabError::Output(std::io::Error::other(format!(
                 "an instance of the {} class failed: {e}",
                 class.name
             )))
         })?;
         class.summaries = summarize(&models(config), &class.results);
     }
-    bar.finish_and_clear();
+    progress.finish();
 
     let mut csv = String::from(
         "class,instance,seed,c,k,beta,noise_sd,total_true,model,total_error,percent\n",
@@ -176,22 +193,22 @@ pub fn run(args: &LearningExperimentArgs) -> Result<(), Failure> {
             }
         }
     }
-    write_file(&args.out, "results.csv", &csv)?;
+    write_file(&settings.out, "results.csv", &csv)?;
     let mut plots = Vec::new();
     for class in &classes {
         let name = format!("boxplot-{}.svg", class.name);
-        write_file(&args.out, &name, &boxplot(class)?)?;
+        write_file(&settings.out, &name, &boxplot(class)?)?;
         plots.push(name);
     }
     write_file(
-        &args.out,
+        &settings.out,
         "error-by-repetition.svg",
         &by_repetition(&classes[0])?,
     )?;
-    write_file(&args.out, "report.md", &report(args, &classes))?;
+    write_file(&settings.out, "report.md", &report(settings, &classes))?;
     eprintln!(
         "proficio: wrote {} (and results.csv, {}, error-by-repetition.svg)",
-        args.out.join("report.md").display(),
+        settings.out.join("report.md").display(),
         plots.join(", ")
     );
     Ok(())
@@ -203,7 +220,7 @@ fn plotted(model: &Model) -> bool {
 }
 
 /// Horizontal box plot of each model's total error (% of the total true duration).
-fn boxplot(class: &Class) -> Result<String, Failure> {
+fn boxplot(class: &Class) -> Result<String, LabError> {
     let models = models(&class.config);
     let rows: Vec<(String, Quartiles)> = models
         .iter()
@@ -265,7 +282,7 @@ fn boxplot(class: &Class) -> Result<String, Failure> {
 }
 
 /// Mean absolute error at each repetition, per model.
-fn by_repetition(class: &Class) -> Result<String, Failure> {
+fn by_repetition(class: &Class) -> Result<String, LabError> {
     let models = models(&class.config);
     let series: Vec<Series> = models
         .iter()
@@ -299,20 +316,20 @@ fn by_repetition(class: &Class) -> Result<String, Failure> {
     .map_err(svg_error)
 }
 
-fn report(args: &LearningExperimentArgs, classes: &[Class]) -> String {
+fn report(settings: &LearningExperiment, classes: &[Class]) -> String {
     let mut r = String::new();
     let _ = writeln!(r, "# Learning experiment\n");
     let _ = writeln!(
         r,
         "Command: `proficio experiment learning --out {} --instances {} --population {} \
          --iterations {} --noisy-scale {} --bootstrap {} --seed {}`\n",
-        args.out.display(),
-        args.instances,
-        args.population,
-        args.iterations,
-        args.noisy_scale,
-        args.bootstrap,
-        args.seed
+        settings.out.display(),
+        settings.instances,
+        settings.population,
+        settings.iterations,
+        settings.noisy_scale,
+        settings.bootstrap,
+        settings.seed
     );
     let _ = writeln!(
         r,
@@ -329,7 +346,7 @@ fn report(args: &LearningExperimentArgs, classes: &[Class]) -> String {
          z < 0 means the model is better); *worst excess* is the largest amount by which a \
          model's error exceeds the population model's on one instance (% of the total true \
          duration).\n",
-        args.population, args.population
+        settings.population, settings.population
     );
     let _ = writeln!(
         r,

@@ -1,7 +1,7 @@
 //! `proficio experiment search --peer cp-sat`: OR-Tools CP-SAT as a peer of the
 //! search on the same problems and time limits.
 //!
-//! The peer is `scripts/cp_sat_peer.py`, a small Python script kept with the
+//! The peer is `peer/cp_sat_peer.py` (in this crate), a small Python script kept with the
 //! experiment. The binary carries its text and writes it into the output
 //! directory, so the report's numbers come with the exact script that made
 //! them, and the experiment runs from any working directory. Every problem is
@@ -14,7 +14,6 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use indicatif::ProgressBar;
 use proficio::benchmarks::hri_benchmark;
 use proficio::format::ProblemFile;
 use proficio::search::objective::{Objective, Scorer};
@@ -25,12 +24,29 @@ use serde::Deserialize;
 use proficio::benchmarks::noisy_benchmark;
 use proficio::stats::percentile;
 
-use crate::args::SearchExperimentArgs;
-use crate::failure::Failure;
+use crate::{LabError, Progress};
+
+/// What the peer comparison runs: the search experiment's settings that concern it.
+#[derive(Clone, Debug)]
+pub struct PeerSettings {
+    /// The report's folder: the script, the problems (`problems/`) and the peer's answers (`peer/`) go there.
+    pub out: PathBuf,
+    /// Problems per size.
+    pub problems: usize,
+    /// Multiplies every time limit of the comparison.
+    pub time_scale: f64,
+    /// CP-SAT's workers, and the search's threads.
+    pub workers: usize,
+    /// The Python interpreter that runs the peer (`None`: `$PROFICIO_PYTHON`, else a
+    /// virtual environment created on first use).
+    pub python: Option<PathBuf>,
+    /// Base seed of the problems.
+    pub seed: u64,
+}
 use crate::report::write_file;
 
 /// The script, as kept in the repository.
-const SCRIPT: &str = include_str!("../../../../../scripts/cp_sat_peer.py");
+const SCRIPT: &str = include_str!("../peer/cp_sat_peer.py");
 
 /// The ortools releases the script is known to work with (installed on first use).
 const ORTOOLS: &str = "ortools>=9.15,<9.16";
@@ -134,20 +150,20 @@ fn command_line(program: &Path, args: &[String]) -> String {
     line
 }
 
-/// Runs a program and returns its standard output, or a [`Failure::External`]
+/// Runs a program and returns its standard output, or a [`LabError::External`]
 /// that names the command and carries its standard error.
-fn run_program(program: &Path, args: &[String]) -> Result<String, Failure> {
+fn run_program(program: &Path, args: &[String]) -> Result<String, LabError> {
     let command = command_line(program, args);
     let output = Command::new(program)
         .args(args)
         .output()
-        .map_err(|e| Failure::External {
+        .map_err(|e| LabError::External {
             command: command.clone(),
             detail: format!("cannot start `{}`: {e}", program.display()),
         })?;
     if !output.status.success() {
         let stderr = String::from_utf8_lossy(&output.stderr);
-        return Err(Failure::External {
+        return Err(LabError::External {
             command,
             detail: format!(
                 "{} ({})",
@@ -167,12 +183,16 @@ impl Peer {
     /// Finds (or creates) the interpreter, checks that it imports CP-SAT, and
     /// writes the script into `out`. This runs before any table, so that a
     /// missing Python fails at once.
-    pub fn prepare(args: &SearchExperimentArgs) -> Result<Peer, Failure> {
-        if args.peer_workers == 0 {
-            return Err(Failure::Usage("--peer-workers must be at least 1".into()));
+    pub fn prepare(settings: &PeerSettings) -> Result<Peer, LabError> {
+        if settings.workers == 0 {
+            return Err(LabError::Usage("--peer-workers must be at least 1".into()));
         }
         let from_env = std::env::var_os("PROFICIO_PYTHON").filter(|v| !v.is_empty());
-        let python = match args.python.clone().or_else(|| from_env.map(PathBuf::from)) {
+        let python = match settings
+            .python
+            .clone()
+            .or_else(|| from_env.map(PathBuf::from))
+        {
             Some(python) => python,
             None => {
                 let venv = PathBuf::from(VENV);
@@ -206,16 +226,16 @@ impl Peer {
         )?
         .trim()
         .to_string();
-        let script = args.out.join("cp_sat_peer.py");
-        write_file(&args.out, "cp_sat_peer.py", SCRIPT)?;
+        let script = settings.out.join("cp_sat_peer.py");
+        write_file(&settings.out, "cp_sat_peer.py", SCRIPT)?;
         for dir in ["problems", "peer"] {
-            std::fs::create_dir_all(args.out.join(dir)).map_err(Failure::Output)?;
+            std::fs::create_dir_all(settings.out.join(dir)).map_err(LabError::Output)?;
         }
         Ok(Peer {
             python,
             script,
-            workers: args.peer_workers,
-            out: args.out.clone(),
+            workers: settings.workers,
+            out: settings.out.clone(),
             version,
         })
     }
@@ -229,7 +249,7 @@ impl Peer {
         limit: f64,
         pad_z: f64,
         seed: u64,
-    ) -> Result<PeerAnswer, Failure> {
+    ) -> Result<PeerAnswer, LabError> {
         let schedule_path = self.out.join("peer").join(format!("{name}.schedule.json"));
         let status_path = self.out.join("peer").join(format!("{name}.status.json"));
         let args: Vec<String> = vec![
@@ -250,7 +270,7 @@ impl Peer {
             format!("{pad_z}"),
         ];
         run_program(&self.python, &args)?;
-        let failure = |detail: String| Failure::External {
+        let failure = |detail: String| LabError::External {
             command: command_line(&self.python, &args),
             detail,
         };
@@ -311,12 +331,12 @@ pub struct Comparison {
 }
 
 /// How many problems the comparison runs (for the progress bar).
-pub fn count(args: &SearchExperimentArgs) -> usize {
-    (OPTIMUM_TASKS.len() + BENCHMARK_RUNS.len() + 1) * problems(args)
+pub fn count(settings: &PeerSettings) -> usize {
+    (OPTIMUM_TASKS.len() + BENCHMARK_RUNS.len() + 1) * problems(settings)
 }
 
-fn problems(args: &SearchExperimentArgs) -> usize {
-    args.peer_problems.unwrap_or(args.problems)
+fn problems(settings: &PeerSettings) -> usize {
+    settings.problems
 }
 
 /// The search on one problem, as `proficio solve` runs it (lambda 0, the
@@ -326,13 +346,13 @@ fn search(
     problem: &Problem,
     limit: f64,
     seed: u64,
-) -> Result<(Schedule, bool), Failure> {
+) -> Result<(Schedule, bool), LabError> {
     let config = SolveConfig {
         time_limit: limit,
         seed,
         ..SolveConfig::default()
     };
-    let usage = |e: proficio::search::solve::SolveError| Failure::Usage(e.to_string());
+    let usage = |e: proficio::search::solve::SolveError| LabError::Usage(e.to_string());
     let start = start_from(problem, None, &[]).map_err(usage)?;
     let found = pool
         .install(|| solve(problem, &config, start, &mut |_| {}))
@@ -341,10 +361,10 @@ fn search(
 }
 
 /// Writes a problem for the peer and returns its path.
-fn write_problem(dir: &Path, name: &str, file: &ProblemFile) -> Result<PathBuf, Failure> {
-    let text = serde_json::to_string_pretty(file).map_err(|e| Failure::Output(e.into()))?;
+fn write_problem(dir: &Path, name: &str, file: &ProblemFile) -> Result<PathBuf, LabError> {
+    let text = serde_json::to_string_pretty(file).map_err(|e| LabError::Output(e.into()))?;
     let path = dir.join("problems").join(format!("{name}.json"));
-    std::fs::write(&path, text + "\n").map_err(Failure::Output)?;
+    std::fs::write(&path, text + "\n").map_err(LabError::Output)?;
     Ok(path)
 }
 
@@ -372,11 +392,11 @@ fn deterministic(
     tasks: usize,
     seed: u64,
     limits: (f64, f64),
-) -> Result<Row, Failure> {
+) -> Result<Row, LabError> {
     let file = hri_benchmark(tasks, seed);
     let name = format!("{table}-{tasks}-{seed}");
     let path = write_problem(&peer.out, &name, &file)?;
-    let problem = Problem::from_file(file).map_err(|error| Failure::Input {
+    let problem = Problem::from_file(file).map_err(|error| LabError::Input {
         file: path.display().to_string(),
         error,
     })?;
@@ -423,12 +443,12 @@ fn noisy(
     tasks: usize,
     seed: u64,
     limit: f64,
-) -> Result<Row, Failure> {
+) -> Result<Row, LabError> {
     let file = noisy_benchmark(tasks, seed);
     let z = proficio::normal::inverse_sf(file.risk);
     let name = format!("noisy-{tasks}-{seed}");
     let path = write_problem(&peer.out, &name, &file)?;
-    let problem = Problem::from_file(file).map_err(|error| Failure::Input {
+    let problem = Problem::from_file(file).map_err(|error| LabError::Input {
         file: path.display().to_string(),
         error,
     })?;
@@ -466,29 +486,29 @@ fn noisy(
 /// Runs every problem of the comparison.
 pub fn run(
     peer: &Peer,
-    args: &SearchExperimentArgs,
-    bar: &ProgressBar,
-) -> Result<Comparison, Failure> {
-    let scale = args.peer_time_scale;
+    settings: &PeerSettings,
+    progress: &dyn Progress,
+) -> Result<Comparison, LabError> {
+    let scale = settings.time_scale;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(peer.workers)
         .build()
-        .map_err(|e| Failure::Output(std::io::Error::other(e)))?;
-    let n = problems(args);
+        .map_err(|e| LabError::Output(std::io::Error::other(e)))?;
+    let n = problems(settings);
     let mut rows = Vec::new();
     for &tasks in &OPTIMUM_TASKS {
         for i in 0..n {
-            bar.set_message(format!("{tasks} tasks, CP-SAT proving the optimum"));
-            let seed = args.seed * 1_000_003 + (tasks as u64) * 37 + i as u64;
+            progress.message(&format!("{tasks} tasks, CP-SAT proving the optimum"));
+            let seed = settings.seed * 1_000_003 + (tasks as u64) * 37 + i as u64;
             let limits = (OPTIMUM_LIMITS.0 * scale, OPTIMUM_LIMITS.1 * scale);
             rows.push(deterministic(peer, &pool, "optimum", tasks, seed, limits)?);
-            bar.inc(1);
+            progress.advance();
         }
     }
     for &(tasks, search_limit, peer_limit) in &BENCHMARK_RUNS {
         for i in 0..n {
-            bar.set_message(format!("{tasks} tasks against CP-SAT"));
-            let seed = args.seed * 2_000_003 + (tasks as u64) * 41 + i as u64;
+            progress.message(&format!("{tasks} tasks against CP-SAT"));
+            let seed = settings.seed * 2_000_003 + (tasks as u64) * 41 + i as u64;
             let limits = (search_limit * scale, peer_limit * scale);
             rows.push(deterministic(
                 peer,
@@ -498,15 +518,15 @@ pub fn run(
                 seed,
                 limits,
             )?);
-            bar.inc(1);
+            progress.advance();
         }
     }
     let (tasks, limit) = NOISY_RUN;
     for i in 0..n {
-        bar.set_message(format!("noisy, {tasks} tasks against padded CP-SAT"));
-        let seed = args.seed * 3_000_017 + (tasks as u64) * 43 + i as u64;
+        progress.message(&format!("noisy, {tasks} tasks against padded CP-SAT"));
+        let seed = settings.seed * 3_000_017 + (tasks as u64) * 43 + i as u64;
         rows.push(noisy(peer, &pool, tasks, seed, limit * scale)?);
-        bar.inc(1);
+        progress.advance();
     }
     Ok(Comparison {
         rows,

@@ -3,9 +3,10 @@
 //! without re-planning within rounds.
 
 use std::fmt::Write as _;
+use std::path::PathBuf;
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
+use proficio::format::ProblemFile;
 use proficio::learning::PersonEffect;
 use proficio::online::experiment::{
     MeanSe, StudyDesign, StudySession, SweepDesign, SweepSession, pilot_person_effect, run_study,
@@ -16,13 +17,46 @@ use proficio::online::{Strategy, TeamConfig};
 use proficio::stats::{mean, sample_sd};
 use proficio::study::{self, StudyRow};
 
-use crate::args::StudyExperimentArgs;
-use crate::commands::session::load_template;
-use crate::commands::study::{markdown_sections, write_plots};
-use crate::failure::Failure;
-use crate::input::in_file;
-use crate::plot::{Series, line_chart};
+use crate::chart::{Series, line_chart};
+use crate::in_file;
 use crate::report::{prepare_out, write_file};
+use crate::study_report::{markdown_sections, write_plots};
+use crate::{LabError, Progress};
+
+/// The settings of the study experiment (`proficio experiment study`).
+#[derive(Clone, Debug)]
+pub struct StudyExperiment {
+    /// Directory for report.md, results.csv, sessions.csv and the plots (created if missing).
+    pub out: PathBuf,
+    /// The round template's name in messages (its file, as the user named it).
+    pub problem: String,
+    /// Sessions per strategy and condition.
+    pub sessions: usize,
+    /// Rounds per session.
+    pub rounds: u32,
+    /// Generations of each round's search.
+    pub generations: usize,
+    /// Share of a person's deviation common to all their tasks.
+    pub shared: f64,
+    /// Cross-training in the simulated people of every condition, in [0, 1];
+    /// the scheduler's model is told it.
+    pub transfer: f64,
+    /// Skip the re-planning condition (the slowest).
+    pub no_replan: bool,
+    /// Sessions per weight and world in "where exploring pays".
+    pub sweep_sessions: usize,
+    /// The sweep's weights, in the paper's units (the first is the reference
+    /// of the paired differences).
+    pub lambdas: Vec<f64>,
+    /// The strategy whose weight the sweep varies (annealed or explore-exploit).
+    pub sweep_strategy: Strategy,
+    /// Skip the sweep.
+    pub no_sweep: bool,
+    /// Only the sweep: skip the study's conditions.
+    pub sweep_only: bool,
+    /// Base seed (session i of every strategy uses seed + i).
+    pub seed: u64,
+}
 
 /// One condition of the experiment.
 struct Condition {
@@ -99,118 +133,130 @@ struct Outcome {
     seconds: f64,
 }
 
-/// Runs the experiment and writes the report.
-pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
-    if args.sessions < 3 {
-        return Err(Failure::Usage(
-            "--sessions must be at least 3 (the tests need a few sessions per strategy)".into(),
-        ));
-    }
-    if args.rounds < 2 {
-        return Err(Failure::Usage(
-            "--rounds must be at least 2 (the improvement is from the first round to the last)"
-                .into(),
-        ));
-    }
-    if args.generations == 0 {
-        return Err(Failure::Usage("--generations must be at least 1".into()));
-    }
-    if !(0.0..=1.0).contains(&args.shared) {
-        return Err(Failure::Usage(format!(
-            "--shared must lie in [0, 1], found {}",
-            args.shared
-        )));
-    }
-    if !(0.0..=1.0).contains(&args.transfer) {
-        return Err(Failure::Usage(format!(
-            "--transfer must lie in [0, 1], found {}",
-            args.transfer
-        )));
-    }
-    if args.no_sweep && args.sweep_only {
-        return Err(Failure::Usage(
-            "--no-sweep and --sweep-only leave nothing to run".into(),
-        ));
-    }
-    if !args.no_sweep {
-        if !matches!(
-            args.sweep_strategy.strategy(),
-            Strategy::Annealed | Strategy::ExploreExploit
-        ) {
-            return Err(Failure::Usage(
-                "--sweep-strategy must be annealed or explore-exploit (the strategies with a weight)"
+impl StudyExperiment {
+    /// Checks the settings, before any template is read or session run.
+    pub fn check(&self) -> Result<(), LabError> {
+        let settings = self;
+        if settings.sessions < 3 {
+            return Err(LabError::Usage(
+                "--sessions must be at least 3 (the tests need a few sessions per strategy)".into(),
+            ));
+        }
+        if settings.rounds < 2 {
+            return Err(LabError::Usage(
+                "--rounds must be at least 2 (the improvement is from the first round to the last)"
                     .into(),
             ));
         }
-        if args.sweep_sessions < 2 {
-            return Err(Failure::Usage(
-                "--sweep-sessions must be at least 2 (the paired differences need a standard error)"
-                    .into(),
-            ));
+        if settings.generations == 0 {
+            return Err(LabError::Usage("--generations must be at least 1".into()));
         }
-        if args.lambdas.len() < 2 || args.lambdas.iter().any(|l| !(l.is_finite() && *l >= 0.0)) {
-            return Err(Failure::Usage(format!(
-                "--lambdas must be two or more finite weights >= 0, found {:?}",
-                args.lambdas
+        if !(0.0..=1.0).contains(&settings.shared) {
+            return Err(LabError::Usage(format!(
+                "--shared must lie in [0, 1], found {}",
+                settings.shared
             )));
         }
+        if !(0.0..=1.0).contains(&settings.transfer) {
+            return Err(LabError::Usage(format!(
+                "--transfer must lie in [0, 1], found {}",
+                settings.transfer
+            )));
+        }
+        if settings.no_sweep && settings.sweep_only {
+            return Err(LabError::Usage(
+                "--no-sweep and --sweep-only leave nothing to run".into(),
+            ));
+        }
+        if !settings.no_sweep {
+            if !matches!(
+                settings.sweep_strategy,
+                Strategy::Annealed | Strategy::ExploreExploit
+            ) {
+                return Err(LabError::Usage(
+                    "--sweep-strategy must be annealed or explore-exploit (the strategies with a weight)"
+                        .into(),
+                ));
+            }
+            if settings.sweep_sessions < 2 {
+                return Err(LabError::Usage(
+                    "--sweep-sessions must be at least 2 (the paired differences need a standard error)"
+                        .into(),
+                ));
+            }
+            if settings.lambdas.len() < 2
+                || settings
+                    .lambdas
+                    .iter()
+                    .any(|l| !(l.is_finite() && *l >= 0.0))
+            {
+                return Err(LabError::Usage(format!(
+                    "--lambdas must be two or more finite weights >= 0, found {:?}",
+                    settings.lambdas
+                )));
+            }
+        }
+        Ok(())
     }
-    let template = load_template(&args.problem)?;
-    prepare_out(&args.out)?;
-    let conditions: Vec<Condition> = conditions(args.shared, args.transfer)
+}
+
+/// Runs the experiment on the round template `template` (named
+/// `settings.problem` in messages) and writes the report.
+pub fn run(
+    settings: &StudyExperiment,
+    template: &ProblemFile,
+    progress: &dyn Progress,
+) -> Result<(), LabError> {
+    settings.check()?;
+    prepare_out(&settings.out)?;
+    let conditions: Vec<Condition> = conditions(settings.shared, settings.transfer)
         .into_iter()
-        .filter(|c| !args.sweep_only && (!c.replan || !args.no_replan))
+        .filter(|c| !settings.sweep_only && (!c.replan || !settings.no_replan))
         .collect();
     let strategies = Strategy::ALL.to_vec();
-    let sweep = (!args.no_sweep).then(|| SweepDesign {
-        strategy: args.sweep_strategy.strategy(),
-        lambdas: args.lambdas.clone(),
-        worlds: sweep_worlds(args.shared),
-        sessions: args.sweep_sessions,
-        rounds: args.rounds,
+    let sweep = (!settings.no_sweep).then(|| SweepDesign {
+        strategy: settings.sweep_strategy,
+        lambdas: settings.lambdas.clone(),
+        worlds: sweep_worlds(settings.shared),
+        sessions: settings.sweep_sessions,
+        rounds: settings.rounds,
         settings: Settings {
-            generations: args.generations,
+            generations: settings.generations,
             ..Settings::default()
         },
-        seed: args.seed,
+        seed: settings.seed,
     });
-    let total = (conditions.len() * strategies.len() * args.sessions) as u64
+    let total = (conditions.len() * strategies.len() * settings.sessions) as u64
         + sweep.as_ref().map_or(0, |d| {
             (d.worlds.len() * d.lambdas.len() * d.sessions) as u64
         });
-    let bar = ProgressBar::new(total).with_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} sessions ({msg}) eta {eta}",
-        )
-        .expect("a valid template")
-        .progress_chars("=> "),
-    );
+    progress.begin(total, "sessions");
     let mut outcomes = Vec::new();
     for condition in conditions {
-        bar.set_message(condition.name);
-        let effect = pilot_person_effect(&template, &condition.team, args.seed)
-            .map_err(in_file(&args.problem))?;
+        progress.message(condition.name);
+        let effect = pilot_person_effect(template, &condition.team, settings.seed)
+            .map_err(in_file(&settings.problem))?;
         let design = StudyDesign {
-            sessions: args.sessions,
-            rounds: args.rounds,
+            sessions: settings.sessions,
+            rounds: settings.rounds,
             strategies: strategies.clone(),
             team: condition.team,
             settings: Settings {
-                generations: args.generations,
+                generations: settings.generations,
                 person_effect: effect,
                 ..Settings::default()
             },
             replan: condition.replan,
-            model_transfer: Some(args.transfer),
-            seed: args.seed,
+            model_transfer: Some(settings.transfer),
+            seed: settings.seed,
         };
         let clock = Instant::now();
-        let sessions =
-            run_study(&template, &design, &|| bar.inc(1)).map_err(in_file(&args.problem))?;
+        let sessions = run_study(template, &design, &|| progress.advance())
+            .map_err(in_file(&settings.problem))?;
         let seconds = clock.elapsed().as_secs_f64();
         let rows: Vec<StudyRow> = sessions.iter().flat_map(|s| s.rows.clone()).collect();
         let analysis = study::analyze(&rows).map_err(|e| {
-            Failure::Output(std::io::Error::other(format!(
+            LabError::Output(std::io::Error::other(format!(
                 "the simulated study data did not analyse: {e}"
             )))
         })?;
@@ -224,15 +270,15 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
     }
     let swept = match &sweep {
         Some(design) => {
-            bar.set_message("where exploring pays");
+            progress.message("where exploring pays");
             let clock = Instant::now();
-            let sessions =
-                run_sweep(&template, design, &|| bar.inc(1)).map_err(in_file(&args.problem))?;
+            let sessions = run_sweep(template, design, &|| progress.advance())
+                .map_err(in_file(&settings.problem))?;
             Some((sessions, clock.elapsed().as_secs_f64()))
         }
         None => None,
     };
-    bar.finish_and_clear();
+    progress.finish();
 
     let mut csv =
         String::from("condition,session,strategy,team,round,makespan,true_makespan,replans\n");
@@ -262,10 +308,10 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
         }
     }
     if !outcomes.is_empty() {
-        write_file(&args.out, "results.csv", &csv)?;
+        write_file(&settings.out, "results.csv", &csv)?;
         // The standard condition's jobs, in the study CSV that `study analyze` reads.
         write_file(
-            &args.out,
+            &settings.out,
             "sessions.csv",
             &study::write_study_csv(&all_rows),
         )?;
@@ -284,17 +330,17 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
              tasks{}. `results.csv` has every round's makespan, `sessions.csv` the standard \
              condition's jobs in the study CSV (`proficio study analyze sessions.csv` repeats \
              its analysis).\n",
-            args.problem,
-            args.sessions,
-            args.rounds,
-            args.generations,
-            args.seed,
-            100.0 * args.shared,
-            if args.transfer > 0.0 {
+            settings.problem,
+            settings.sessions,
+            settings.rounds,
+            settings.generations,
+            settings.seed,
+            100.0 * settings.shared,
+            if settings.transfer > 0.0 {
                 format!(
                     ", and {:.0}% of their practice at other tasks counts toward a task (which the \
                      scheduler's model is told)",
-                    100.0 * args.transfer
+                    100.0 * settings.transfer
                 )
             } else {
                 String::new()
@@ -305,12 +351,12 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
         report,
         "Rerun with `proficio experiment study --out DIR --sessions {} --rounds {} \
          --generations {} --seed {}{}{}`.\n",
-        args.sessions,
-        args.rounds,
-        args.generations,
-        args.seed,
-        if args.transfer > 0.0 {
-            format!(" --transfer {}", args.transfer)
+        settings.sessions,
+        settings.rounds,
+        settings.generations,
+        settings.seed,
+        if settings.transfer > 0.0 {
+            format!(" --transfer {}", settings.transfer)
         } else {
             String::new()
         },
@@ -328,7 +374,7 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
         }
     );
     if let (Some(design), Some((sessions, seconds))) = (&sweep, &swept) {
-        report.push_str(&sweep_section(args, design, sessions, *seconds)?);
+        report.push_str(&sweep_section(settings, design, sessions, *seconds)?);
     }
     if !outcomes.is_empty() {
         report.push_str(&final_round_table(&outcomes, &strategies));
@@ -336,7 +382,7 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
     }
     for outcome in &outcomes {
         let prefix = format!("{}-", outcome.condition.name);
-        let plots = write_plots(&args.out, &outcome.analysis, &prefix)?;
+        let plots = write_plots(&settings.out, &outcome.analysis, &prefix)?;
         let _ = writeln!(
             report,
             "## Condition `{}`: {}\n\n(Spread {} x the prior's, {:.0}% shared across tasks; the \
@@ -358,7 +404,7 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
     {
         report.push_str(&replan_section(standard, replan, &strategies));
     }
-    write_file(&args.out, "report.md", &report)?;
+    write_file(&settings.out, "report.md", &report)?;
     eprintln!(
         "proficio: wrote report.md{}{} and plots to {}",
         if outcomes.is_empty() {
@@ -367,7 +413,7 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
             ", results.csv, sessions.csv"
         },
         if sweep.is_some() { ", sweep.csv" } else { "" },
-        args.out.display()
+        settings.out.display()
     );
     Ok(())
 }
@@ -375,11 +421,11 @@ pub fn run(args: &StudyExperimentArgs) -> Result<(), Failure> {
 /// "Where exploring pays": the sweep's table per world, the verdicts, the
 /// plot of the paired last-round differences, and `sweep.csv`.
 fn sweep_section(
-    args: &StudyExperimentArgs,
+    settings: &StudyExperiment,
     design: &SweepDesign,
     sessions: &[SweepSession],
     seconds: f64,
-) -> Result<String, Failure> {
+) -> Result<String, LabError> {
     let mut csv = String::from(
         "world,transfer,model_transfer,spread,lambda,team,final_true_makespan,session_true_time,\
          session_observed_time,pairs_tried,jobs_moved\n",
@@ -404,7 +450,7 @@ fn sweep_section(
             s.moved
         );
     }
-    write_file(&args.out, "sweep.csv", &csv)?;
+    write_file(&settings.out, "sweep.csv", &csv)?;
     let cells = summarize_sweep(design, sessions);
     let verdicts = sweep_verdicts(design, &cells);
     let series: Vec<Series> = design
@@ -427,8 +473,8 @@ fn sweep_section(
         &series,
         false,
     )
-    .map_err(|e| Failure::Output(std::io::Error::other(format!("cannot draw the plot: {e}"))))?;
-    write_file(&args.out, "sweep.svg", &svg)?;
+    .map_err(|e| LabError::Output(std::io::Error::other(format!("cannot draw the plot: {e}"))))?;
+    write_file(&settings.out, "sweep.svg", &svg)?;
 
     let mut r = String::from(
         "## Where exploring pays

@@ -2,9 +2,9 @@
 //! paper's "computation time advantage" section, plus coverage and risk allocation.
 
 use std::fmt::Write as _;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use indicatif::{ProgressBar, ProgressStyle};
 use proficio::evaluation::{Estimate, EvaluateOptions, estimate, finish};
 use proficio::generate::{GeneratorConfig, generate};
 use proficio::montecarlo::{MonteCarlo, empirical_quantile, quantile_standard_error, sample};
@@ -14,10 +14,29 @@ use proficio::{Method, Plan, Problem};
 
 use proficio::stats::{mean, percentile};
 
-use crate::args::BoundExperimentArgs;
-use crate::failure::Failure;
-use crate::plot::{Series, line_chart};
+use crate::chart::{Series, line_chart};
 use crate::report::{prepare_out, write_file};
+use crate::{LabError, Progress};
+
+/// The settings of the bound experiment (`proficio experiment bound`).
+#[derive(Clone, Debug)]
+pub struct BoundExperiment {
+    /// Directory for report.md, results.csv and the plots (created if missing).
+    pub out: PathBuf,
+    /// Problems per size.
+    pub problems: usize,
+    /// Job counts.
+    pub sizes: Vec<usize>,
+    /// Agents per problem.
+    pub agents: usize,
+    /// Monte Carlo samples of the reference.
+    pub samples: usize,
+    /// Base seed of the problems and the Monte Carlo streams.
+    pub seed: u64,
+    /// Minimum time spent timing each method on each schedule, in milliseconds
+    /// (fast methods are repeated until it is reached).
+    pub timing_ms: u64,
+}
 
 /// The methods compared, in report order; the last is the reference.
 const METHODS: [Method; 6] = [
@@ -153,11 +172,11 @@ fn time_method(
     }
 }
 
-fn run_case(args: &BoundExperimentArgs, jobs: usize, index: usize) -> Case {
-    let seed = args.seed * 1_000_003 + (jobs as u64) * 1_000 + index as u64;
+fn run_case(settings: &BoundExperiment, jobs: usize, index: usize) -> Case {
+    let seed = settings.seed * 1_000_003 + (jobs as u64) * 1_000 + index as u64;
     let config = GeneratorConfig {
         jobs,
-        agents: args.agents,
+        agents: settings.agents,
         ..GeneratorConfig::default()
     };
     let file = generate(&config, seed).expect("the experiment's configuration is valid");
@@ -166,12 +185,12 @@ fn run_case(args: &BoundExperimentArgs, jobs: usize, index: usize) -> Case {
     let plan = Plan::new(&problem, &schedule);
     let options = EvaluateOptions {
         montecarlo: MonteCarlo {
-            samples: args.samples,
+            samples: settings.samples,
             seed,
         },
         ..EvaluateOptions::default()
     };
-    let at_least = Duration::from_millis(args.timing_ms);
+    let at_least = Duration::from_millis(settings.timing_ms);
     let outcomes: Vec<Outcome> = METHODS
         .iter()
         .map(|&m| time_method(&problem, &plan, m, &options, at_least))
@@ -194,7 +213,7 @@ fn run_case(args: &BoundExperimentArgs, jobs: usize, index: usize) -> Case {
         mc_quantile: q,
         mc_quantile_se: quantile_standard_error(&samples.makespans, p, 0.005),
         mc_p_miss: samples.misses.iter().map(|&m| m as f64 / n).collect(),
-        samples: args.samples,
+        samples: settings.samples,
         met_uniform,
         met_optimized,
         tight_met_uniform,
@@ -216,37 +235,41 @@ fn pct(x: f64) -> String {
     format!("{:+.2}%", 100.0 * x)
 }
 
+/// Rejects a sample count that is zero or absurdly large.
+fn check_samples(samples: usize) -> Result<(), LabError> {
+    if samples == 0 || samples > 100_000_000 {
+        return Err(LabError::Usage(format!(
+            "--samples must lie in [1, 100000000], found {samples}"
+        )));
+    }
+    Ok(())
+}
+
 /// Runs the experiment and writes the report.
-pub fn run(args: &BoundExperimentArgs) -> Result<(), Failure> {
-    if args.problems == 0 || args.sizes.is_empty() || args.sizes.contains(&0) {
-        return Err(Failure::Usage(
+pub fn run(settings: &BoundExperiment, progress: &dyn Progress) -> Result<(), LabError> {
+    if settings.problems == 0 || settings.sizes.is_empty() || settings.sizes.contains(&0) {
+        return Err(LabError::Usage(
             "--problems and every --sizes entry must be at least 1".into(),
         ));
     }
-    crate::commands::check_samples(args.samples, false)?;
-    prepare_out(&args.out)?;
-    let total = (args.problems * args.sizes.len()) as u64;
-    let bar = ProgressBar::new(total).with_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} problems ({msg}) eta {eta}",
-        )
-        .expect("a valid template")
-        .progress_chars("=> "),
-    );
+    check_samples(settings.samples)?;
+    prepare_out(&settings.out)?;
+    let total = (settings.problems * settings.sizes.len()) as u64;
+    progress.begin(total, "problems");
     // Timings on one thread, so that every method is measured per core.
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
-        .map_err(|e| Failure::Output(std::io::Error::other(e)))?;
+        .map_err(|e| LabError::Output(std::io::Error::other(e)))?;
     let mut cases = Vec::new();
-    for &jobs in &args.sizes {
-        for i in 0..args.problems {
-            bar.set_message(format!("{jobs} jobs"));
-            cases.push(pool.install(|| run_case(args, jobs, i)));
-            bar.inc(1);
+    for &jobs in &settings.sizes {
+        for i in 0..settings.problems {
+            progress.message(&format!("{jobs} jobs"));
+            cases.push(pool.install(|| run_case(settings, jobs, i)));
+            progress.advance();
         }
     }
-    bar.finish_and_clear();
+    progress.finish();
 
     let mut csv = String::from(
         "jobs,seed,deadlines,method,seconds,quantile95,mc_quantile95,mc_quantile95_se,\
@@ -272,13 +295,13 @@ pub fn run(args: &BoundExperimentArgs) -> Result<(), Failure> {
             );
         }
     }
-    write_file(&args.out, "results.csv", &csv)?;
+    write_file(&settings.out, "results.csv", &csv)?;
 
-    let report = report(args, &cases)?;
-    write_file(&args.out, "report.md", &report)?;
+    let report = report(settings, &cases)?;
+    write_file(&settings.out, "report.md", &report)?;
     eprintln!(
         "proficio: wrote {} (and results.csv, time.svg, speedup.svg, conservatism.svg)",
-        args.out.join("report.md").display()
+        settings.out.join("report.md").display()
     );
     Ok(())
 }
@@ -287,30 +310,31 @@ fn by_size(cases: &[Case], jobs: usize) -> impl Iterator<Item = &Case> {
     cases.iter().filter(move |c| c.jobs == jobs)
 }
 
-fn report(args: &BoundExperimentArgs, cases: &[Case]) -> Result<String, Failure> {
+fn report(settings: &BoundExperiment, cases: &[Case]) -> Result<String, LabError> {
     let mut r = String::new();
     let _ = writeln!(r, "# Evaluation methods compared\n");
     let _ = writeln!(
         r,
         "Command: `proficio experiment bound --out {} --problems {} --sizes {} --agents {} \
          --samples {} --seed {}`\n",
-        args.out.display(),
-        args.problems,
-        args.sizes
+        settings.out.display(),
+        settings.problems,
+        settings
+            .sizes
             .iter()
             .map(|s| s.to_string())
             .collect::<Vec<_>>()
             .join(","),
-        args.agents,
-        args.samples,
-        args.seed
+        settings.agents,
+        settings.samples,
+        settings.seed
     );
     let _ = writeln!(
         r,
         "{} problems per size from `proficio generate` ({} agents), each scheduled by the \
          earliest-deadline-first list heuristic and evaluated by every method on one thread. \
          The reference is Monte Carlo with {} samples. Levels are 95% (`risk` 0.05).\n",
-        args.problems, args.agents, args.samples
+        settings.problems, settings.agents, settings.samples
     );
 
     // Time per evaluation.
@@ -331,7 +355,7 @@ fn report(args: &BoundExperimentArgs, cases: &[Case]) -> Result<String, Failure>
             points: Vec::new(),
         })
         .collect();
-    for &jobs in &args.sizes {
+    for &jobs in &settings.sizes {
         let _ = write!(r, "| {jobs} |");
         for (i, series) in time_series.iter_mut().enumerate() {
             let t: Vec<f64> = by_size(cases, jobs)
@@ -354,8 +378,8 @@ fn report(args: &BoundExperimentArgs, cases: &[Case]) -> Result<String, Failure>
         &time_series,
         true,
     )
-    .map_err(|e| Failure::Output(std::io::Error::other(e)))?;
-    write_file(&args.out, "time.svg", &svg)?;
+    .map_err(|e| LabError::Output(std::io::Error::other(e)))?;
+    write_file(&settings.out, "time.svg", &svg)?;
     let _ = writeln!(r, "\n![time per evaluation](time.svg)\n");
 
     // Speed-up over the numerical reference, as in the paper's figure.
@@ -389,7 +413,7 @@ fn report(args: &BoundExperimentArgs, cases: &[Case]) -> Result<String, Failure>
                 points,
             });
         }
-        for (k, &jobs) in args.sizes.iter().enumerate() {
+        for (k, &jobs) in settings.sizes.iter().enumerate() {
             let _ = write!(r, "| {jobs} |");
             for series in &speedup {
                 let _ = write!(r, " {:.1} |", series.points[k].1);
@@ -403,8 +427,8 @@ fn report(args: &BoundExperimentArgs, cases: &[Case]) -> Result<String, Failure>
             &speedup,
             true,
         )
-        .map_err(|e| Failure::Output(std::io::Error::other(e)))?;
-        write_file(&args.out, "speedup.svg", &svg)?;
+        .map_err(|e| LabError::Output(std::io::Error::other(e)))?;
+        write_file(&settings.out, "speedup.svg", &svg)?;
         let _ = writeln!(r, "\n![speed-up](speedup.svg)\n");
     }
 
@@ -435,7 +459,7 @@ fn report(args: &BoundExperimentArgs, cases: &[Case]) -> Result<String, Failure>
         )
     {
         let mut points = Vec::new();
-        for &jobs in args.sizes.iter() {
+        for &jobs in settings.sizes.iter() {
             let v: Vec<f64> = by_size(cases, jobs)
                 .filter_map(|c| c.conservatism(m, reference))
                 .collect();
@@ -477,8 +501,8 @@ fn report(args: &BoundExperimentArgs, cases: &[Case]) -> Result<String, Failure>
         &cons_series,
         false,
     )
-    .map_err(|e| Failure::Output(std::io::Error::other(e)))?;
-    write_file(&args.out, "conservatism.svg", &svg)?;
+    .map_err(|e| LabError::Output(std::io::Error::other(e)))?;
+    write_file(&settings.out, "conservatism.svg", &svg)?;
     let _ = writeln!(r, "\n![conservatism](conservatism.svg)\n");
 
     // Coverage.
@@ -529,7 +553,7 @@ fn report(args: &BoundExperimentArgs, cases: &[Case]) -> Result<String, Failure>
     );
     let _ = writeln!(r, "| --- | ---: | ---: | ---: | ---: | ---: | ---: |");
     for tight in [false, true] {
-        for &jobs in &args.sizes {
+        for &jobs in &settings.sizes {
             let (mut d, mut ru, mut ro, mut mu, mut mo) = (0, 0, 0, 0, 0);
             for c in by_size(cases, jobs) {
                 let (u, o) = if tight {

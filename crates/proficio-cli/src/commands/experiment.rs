@@ -1,0 +1,151 @@
+//! `proficio experiment ...`: the experiments of `proficio-lab`, with the
+//! command line's arguments as their settings and a progress bar on standard
+//! error.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use proficio_lab::bound::BoundExperiment;
+use proficio_lab::learning::LearningExperiment;
+use proficio_lab::search::{PeerSolver, SearchExperiment};
+use proficio_lab::study::StudyExperiment;
+use proficio_lab::{LabError, Progress};
+
+use crate::args::{
+    BoundExperimentArgs, ExperimentCommand, LearningExperimentArgs, PeerArg, SearchExperimentArgs,
+    StudyExperimentArgs,
+};
+use crate::commands::session::load_template;
+use crate::failure::Failure;
+
+/// Runs one experiment.
+pub fn run(command: &ExperimentCommand) -> Result<(), Failure> {
+    let progress = Bar::default();
+    match command {
+        ExperimentCommand::Bound(args) => proficio_lab::bound::run(&bound(args), &progress)?,
+        ExperimentCommand::Learning(args) => {
+            proficio_lab::learning::run(&learning(args), &progress)?
+        }
+        ExperimentCommand::Search(args) => proficio_lab::search::run(&search(args), &progress)?,
+        ExperimentCommand::Study(args) => {
+            let settings = study(args);
+            // The settings are checked before the template is read, so that a
+            // bad flag is reported whatever the file holds.
+            settings.check()?;
+            let template = load_template(&args.problem)?;
+            proficio_lab::study::run(&settings, &template, &progress)?
+        }
+    }
+    Ok(())
+}
+
+fn bound(args: &BoundExperimentArgs) -> BoundExperiment {
+    BoundExperiment {
+        out: args.out.clone(),
+        problems: args.problems,
+        sizes: args.sizes.clone(),
+        agents: args.agents,
+        samples: args.samples,
+        seed: args.seed,
+        timing_ms: args.timing_ms,
+    }
+}
+
+fn learning(args: &LearningExperimentArgs) -> LearningExperiment {
+    LearningExperiment {
+        out: args.out.clone(),
+        instances: args.instances,
+        population: args.population,
+        iterations: args.iterations,
+        noisy_scale: args.noisy_scale,
+        bootstrap: args.bootstrap,
+        seed: args.seed,
+    }
+}
+
+fn search(args: &SearchExperimentArgs) -> SearchExperiment {
+    SearchExperiment {
+        out: args.out.clone(),
+        problems: args.problems,
+        time_limit: args.time_limit,
+        seed: args.seed,
+        peer: args.peer.map(|peer| match peer {
+            PeerArg::CpSat => PeerSolver::CpSat,
+        }),
+        peer_time_scale: args.peer_time_scale,
+        peer_problems: args.peer_problems,
+        peer_workers: args.peer_workers,
+        python: args.python.clone(),
+        peer_only: args.peer_only,
+    }
+}
+
+fn study(args: &StudyExperimentArgs) -> StudyExperiment {
+    StudyExperiment {
+        out: args.out.clone(),
+        problem: args.problem.clone(),
+        sessions: args.sessions,
+        rounds: args.rounds,
+        generations: args.generations,
+        shared: args.shared,
+        transfer: args.transfer,
+        no_replan: args.no_replan,
+        sweep_sessions: args.sweep_sessions,
+        lambdas: args.lambdas.clone(),
+        sweep_strategy: args.sweep_strategy.strategy(),
+        no_sweep: args.no_sweep,
+        sweep_only: args.sweep_only,
+        seed: args.seed,
+    }
+}
+
+impl From<LabError> for Failure {
+    fn from(error: LabError) -> Self {
+        match error {
+            LabError::Input { file, error } => Failure::Input { file, error },
+            LabError::Unreadable { file, error } => Failure::Unreadable { file, error },
+            LabError::Usage(message) => Failure::Usage(message),
+            LabError::Output(error) => Failure::Output(error),
+            LabError::External { command, detail } => Failure::External { command, detail },
+        }
+    }
+}
+
+/// An experiment's progress as a bar on standard error, cleared when done.
+#[derive(Default)]
+struct Bar {
+    bar: std::sync::OnceLock<ProgressBar>,
+}
+
+impl Bar {
+    fn bar(&self) -> Option<&ProgressBar> {
+        self.bar.get()
+    }
+}
+
+impl Progress for Bar {
+    fn begin(&self, total: u64, unit: &'static str) {
+        let style = ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} {unit} ({{msg}}) eta {{eta}}"
+        ))
+        .expect("a valid template")
+        .progress_chars("=> ");
+        let _ = self.bar.set(ProgressBar::new(total).with_style(style));
+    }
+
+    fn message(&self, text: &str) {
+        if let Some(bar) = self.bar() {
+            bar.set_message(text.to_string());
+        }
+    }
+
+    fn advance(&self) {
+        if let Some(bar) = self.bar() {
+            bar.inc(1);
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = self.bar() {
+            bar.finish_and_clear();
+        }
+    }
+}
