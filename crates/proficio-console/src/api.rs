@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use proficio::survey::{Answers, Scores, SurveyRow, score, write_survey_csv};
 
 use crate::store::{NewSession, StoredSession, StoredSurvey, SurveyAdded, Update};
-use crate::{ApiError, AppState, Config, MAX_GENERATIONS, MAX_ROUNDS, authorize, blocking};
+use crate::{ApiError, AppState, Config, authorize, blocking};
 
 /// The API's routes.
 pub fn routes() -> Router<AppState> {
@@ -128,19 +128,6 @@ pub fn create(state: &AppState, request: CreateRequest) -> Result<StoredSession,
             "{place}: a NUL character (U+0000) is not allowed"
         )));
     }
-    if !(1..=MAX_ROUNDS).contains(&request.rounds) {
-        return Err(unprocessable(format!(
-            "rounds: {} is out of range: 1 to {MAX_ROUNDS}",
-            request.rounds
-        )));
-    }
-    if let Some(g) = request.generations
-        && !(1..=MAX_GENERATIONS).contains(&g)
-    {
-        return Err(unprocessable(format!(
-            "generations: {g} is out of range: 1 to {MAX_GENERATIONS}"
-        )));
-    }
     let seed = request.seed.unwrap_or_else(clock_seed);
     let (strategy, drawn) = if request.strategy == "random" {
         // The study's random assignment: one seeded draw, recorded.
@@ -175,6 +162,8 @@ pub fn create(state: &AppState, request: CreateRequest) -> Result<StoredSession,
             ..defaults
         },
     };
+    // The library's limits, with each setting named as the request names it.
+    config.check().map_err(|e| unprocessable(e.to_string()))?;
     let session =
         Session::new(template, config).map_err(|e| unprocessable(format!("problem: {e}")))?;
     Ok(state.store.create(NewSession {

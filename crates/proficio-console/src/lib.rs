@@ -30,11 +30,9 @@ pub const MAX_BODY: usize = 1 << 20;
 /// The default per-round search time limit, seconds.
 pub const DEFAULT_TIME_LIMIT: f64 = 10.0;
 
-/// The most rounds a session may have.
-pub const MAX_ROUNDS: u32 = 100;
-
-/// The most generations a round's search may be given.
-pub const MAX_GENERATIONS: usize = 10_000;
+/// The most rounds a session may have, and the most generations a round's
+/// search may be given: the library's limits, which every front end shares.
+pub use proficio::online::{MAX_GENERATIONS, MAX_ROUNDS};
 
 /// How the console runs.
 #[derive(Clone, Debug)]

@@ -3,15 +3,8 @@
 use crate::args::ServeArgs;
 use crate::failure::Failure;
 
-/// Checks the flags, then serves until Ctrl-C.
+/// Serves until Ctrl-C; the console checks the flags (`ServeError::Setup`).
 pub fn run(args: &ServeArgs) -> Result<(), Failure> {
-    proficio_console::check_bind(args.addr, args.token.as_deref()).map_err(Failure::Usage)?;
-    if !(args.time_limit.is_finite() && args.time_limit > 0.0) {
-        return Err(Failure::Usage(format!(
-            "--time-limit must be a positive number of seconds, found {}",
-            args.time_limit
-        )));
-    }
     proficio_console::run(proficio_console::ServeOptions {
         db: args.db.clone(),
         addr: args.addr,

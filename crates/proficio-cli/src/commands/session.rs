@@ -41,29 +41,7 @@ pub fn estimator(arg: EstimatorArg) -> Estimator {
 
 /// The session's configuration from the flags, checked.
 pub fn config(options: &SessionOptions, name: Option<String>) -> Result<SessionConfig, Failure> {
-    if options.rounds == 0 {
-        return Err(Failure::Usage("--rounds must be at least 1".into()));
-    }
-    if options.generations == 0 {
-        return Err(Failure::Usage("--generations must be at least 1".into()));
-    }
-    if options.population == 0 {
-        return Err(Failure::Usage("--population must be at least 1".into()));
-    }
-    if let Some(t) = options.time_limit
-        && !(t.is_finite() && t > 0.0)
-    {
-        return Err(Failure::Usage(format!(
-            "--time-limit must be a positive number of seconds, found {t}"
-        )));
-    }
-    if !(options.lambda.is_finite() && options.lambda >= 0.0) {
-        return Err(Failure::Usage(format!(
-            "--lambda must be a finite weight >= 0 (the paper's is 50), found {}",
-            options.lambda
-        )));
-    }
-    Ok(SessionConfig {
+    let config = SessionConfig {
         strategy: options.strategy.strategy(),
         rounds: options.rounds,
         seed: options.seed,
@@ -76,7 +54,14 @@ pub fn config(options: &SessionOptions, name: Option<String>) -> Result<SessionC
             person_effect: person_effect(&options.person_effect)?,
             lambda: options.lambda,
         },
-    })
+    };
+    config.check().map_err(usage)?;
+    Ok(config)
+}
+
+/// A setting out of its limits, with the setting spelled as its flag.
+pub fn usage(error: proficio::online::SettingError) -> Failure {
+    Failure::Usage(error.message(&error.flag()))
 }
 
 /// The person effect of `--person-effect`.

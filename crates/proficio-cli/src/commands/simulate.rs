@@ -4,12 +4,13 @@ use std::io::Write;
 
 use comfy_table::Cell;
 use proficio::format::{AgentKind, SkillEntry};
+use proficio::online::limits::check_model_transfer;
 use proficio::online::{SimulationConfig, TeamConfig, simulate};
 use proficio::{Plan, Problem, Schedule, Timing};
 
 use crate::args::SimulateArgs;
 use crate::commands::print_json;
-use crate::commands::session::{config, load_template};
+use crate::commands::session::{config, load_template, usage};
 use crate::commands::show::terminal_width;
 use crate::failure::Failure;
 use crate::input::in_file;
@@ -17,29 +18,17 @@ use crate::render::{moves_text, num, schedule_gantt, table};
 
 /// Runs the simulation and prints the report (or the trace).
 pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
-    if !(args.spread.is_finite() && args.spread >= 0.0) {
-        return Err(Failure::Usage(format!(
-            "--spread must be a finite number >= 0, found {}",
-            args.spread
-        )));
-    }
-    if !(0.0..=1.0).contains(&args.shared) {
-        return Err(Failure::Usage(format!(
-            "--shared must lie in [0, 1], found {}",
-            args.shared
-        )));
-    }
-    if !(0.0..=1.0).contains(&args.transfer) {
-        return Err(Failure::Usage(format!(
-            "--transfer must lie in [0, 1], found {}",
-            args.transfer
-        )));
-    }
+    let team = TeamConfig {
+        spread: args.spread,
+        shared: args.shared,
+        transfer: args.transfer,
+    };
+    team.check().map_err(usage)?;
     let model_transfer = match args.model_transfer.as_deref() {
         None => Some(args.transfer),
         Some("template") => None,
         Some(text) => match text.parse::<f64>() {
-            Ok(t) if (0.0..=1.0).contains(&t) => Some(t),
+            Ok(t) if check_model_transfer(t).is_ok() => Some(t),
             _ => {
                 return Err(Failure::Usage(format!(
                     "--model-transfer must be a share in [0, 1] or `template`, found `{text}`"
@@ -51,11 +40,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     let template = load_template(&args.problem)?;
     let simulation = SimulationConfig {
         session,
-        team: TeamConfig {
-            spread: args.spread,
-            shared: args.shared,
-            transfer: args.transfer,
-        },
+        team,
         replan: args.replan,
         model_transfer,
     };

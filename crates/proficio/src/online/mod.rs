@@ -13,11 +13,13 @@
 
 pub mod experiment;
 pub mod horizon;
+pub mod limits;
 pub mod session;
 pub mod simulate;
 pub mod strategy;
 pub mod team;
 
+pub use limits::{MAX_GENERATIONS, MAX_ROUNDS, SettingError};
 pub use session::{RoundChoice, RoundEntry, Session, SessionConfig, SessionFile, Settings};
 pub use simulate::{SimulationConfig, Trace, simulate};
 pub use strategy::{PAPER_LAMBDA, Strategy};
