@@ -1,9 +1,11 @@
 //! The result of evaluating a schedule, in the shape of `FORMAT.md`'s evaluation
-//! output: the dispatch to the evaluators, the split of the risk over the
-//! deadlines, and the `mean` evaluator.
+//! output: the dispatch to the evaluators and the split of the risk over the
+//! deadlines.
 //!
-//! The evaluators return an [`Estimate`] (defined in [`crate::estimate`], below
-//! both them and this module, and re-exported here).
+//! The evaluators ([`crate::evaluators`]) return an [`Estimate`] (defined in
+//! [`crate::estimate`], below both them and this module, and re-exported
+//! here); none of them imports this module. [`estimate_mean`] is re-exported
+//! from [`crate::evaluators::mean`].
 
 use serde::{Deserialize, Serialize};
 
@@ -12,10 +14,11 @@ pub use crate::estimate::{
 };
 use crate::evaluators::bound::{self, BoundConfig};
 use crate::evaluators::grid::{self, GridConfig};
+pub use crate::evaluators::mean::estimate_mean;
+use crate::evaluators::montecarlo::{MonteCarlo, estimate_montecarlo};
 use crate::evaluators::{bound_paper, clark};
 use crate::format::FORMAT_VERSION;
 use crate::model::{Deadline, Problem};
-use crate::montecarlo::{MonteCarlo, estimate_montecarlo};
 use crate::risk::{self, RiskAllocation};
 use crate::timing::Plan;
 
@@ -189,32 +192,6 @@ pub struct Evaluation {
     /// For sampling methods: what the samples cannot resolve.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resolution: Option<Resolution>,
-}
-
-/// The deterministic estimate with expected durations: each deadline is
-/// missed with probability 0 or 1, and the makespan has no spread. Its mean is
-/// a lower bound of the makespan's mean (the makespan is a convex function of
-/// the durations, so Jensen's inequality applies). Cost: one timing pass,
-/// `O(jobs + precedences)` time and `O(jobs)` memory.
-pub fn estimate_mean(plan: &Plan) -> Estimate {
-    let timing = plan.expected_timing();
-    let p_miss: Vec<f64> = timing
-        .deadline_slack
-        .iter()
-        .map(|&slack| if slack < 0.0 { 1.0 } else { 0.0 })
-        .collect();
-    let all_met = p_miss.iter().all(|&p| p == 0.0);
-    Estimate {
-        makespan: MakespanSummary::new(timing.makespan, 0.0, timing.makespan),
-        p_miss,
-        p_all_met: Some(if all_met { 1.0 } else { 0.0 }),
-        quantiles: Vec::new(),
-        samples: None,
-        seed: None,
-        charge: 0.0,
-        dominating_gaussian: None,
-        resolution: None,
-    }
 }
 
 /// The deterministic evaluation with expected durations (uniform risk shares).

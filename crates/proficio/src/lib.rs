@@ -49,7 +49,6 @@ mod graph;
 pub mod ids;
 pub mod learning;
 pub mod model;
-pub mod montecarlo;
 pub mod normal;
 pub mod observations;
 pub mod online;
@@ -65,7 +64,10 @@ pub mod timing;
 pub use error::InputError;
 pub use evaluation::{Evaluation, Method};
 pub use ids::{AgentId, JobId, TaskId};
+// Monte Carlo lives with the other evaluators; `proficio::montecarlo` stays a
+// path to it for the front ends and the tests that name it so.
+pub use evaluators::montecarlo;
+pub use evaluators::montecarlo::MonteCarlo;
 pub use model::{Agent, Deadline, Job, LearningCurve, Precedence, Problem, Skill, Task};
-pub use montecarlo::MonteCarlo;
 pub use schedule::Schedule;
 pub use timing::{Plan, Timing};

@@ -11,10 +11,15 @@
 //! | [`grid`] | its cdf on a uniform time grid | `quadrature`: the independence model's distribution (a numerical reference); `grid-bound`: a rigorous upper bound |
 //! | [`clark`] | a canonical form over independent sources (correlations kept) | an estimate, no bound |
 //! | [`bound_paper`] | one Gaussian, by the source paper's 12-point line search | none: called a bound, but carries no risk budget |
+//! | [`mean`] | one number, with every duration at its expected value | a lower bound of the makespan's mean; each deadline missed with probability 0 or 1 |
 //!
-//! `montecarlo` ([`crate::montecarlo`]) is the ground truth of the full model.
+//! [`montecarlo`] samples the full model: it is the ground truth of the others.
+//! Every evaluator returns an [`Estimate`](crate::estimate::Estimate);
+//! [`crate::evaluation`] dispatches to them and splits the risk.
 
 pub mod bound;
 pub mod bound_paper;
 pub mod clark;
 pub mod grid;
+pub mod mean;
+pub mod montecarlo;
