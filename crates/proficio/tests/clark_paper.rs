@@ -9,9 +9,11 @@
 //! percent"). Quantile errors and the paper bound's conservatism are printed
 //! (`cargo test --test clark_paper -- --nocapture`).
 
+mod common;
+
+use common::{compile, generated_problem, quantile_at};
 use proficio::evaluation::Estimate;
 use proficio::evaluators::{bound_paper, clark};
-use proficio::generate::{GeneratorConfig, generate};
 use proficio::montecarlo::{estimate_montecarlo, sample};
 use proficio::normal::{cdf, clamped_moments, pdf, sf};
 use proficio::{AgentId, JobId, MonteCarlo, Plan, Problem, Schedule};
@@ -27,27 +29,11 @@ const EXACT: f64 = 1e-9;
 
 const SAMPLES: usize = 100_000;
 
-fn compile(problem_json: &str, schedule_json: &str) -> (Problem, Plan) {
-    let problem = Problem::from_json(problem_json).expect("valid problem");
-    let schedule = Schedule::from_json(&problem, schedule_json).expect("valid schedule");
-    let plan = Plan::new(&problem, &schedule);
-    (problem, plan)
-}
-
 fn assert_close(what: &str, got: f64, want: f64) {
     assert!(
         (got - want).abs() <= EXACT * want.abs().max(1.0),
         "{what}: got {got}, want {want}"
     );
-}
-
-fn quantile_at(estimate: &Estimate, p: f64) -> f64 {
-    estimate
-        .quantiles
-        .iter()
-        .find(|q| (q.p - p).abs() < 1e-12)
-        .unwrap_or_else(|| panic!("no reported quantile at {p}"))
-        .makespan
 }
 
 /// Jobs dealt in a topological order of the precedences, round-robin over the
@@ -85,13 +71,7 @@ fn dealt_schedule(problem: &Problem) -> Schedule {
 }
 
 fn generated(jobs: usize, seed: u64) -> (Problem, Plan) {
-    let config = GeneratorConfig {
-        jobs,
-        agents: 3,
-        ..Default::default()
-    };
-    let problem = Problem::from_file(generate(&config, seed).expect("valid config"))
-        .expect("a generated problem is valid");
+    let problem = generated_problem(jobs, seed);
     let schedule = dealt_schedule(&problem);
     let plan = Plan::new(&problem, &schedule);
     (problem, plan)
@@ -349,6 +329,17 @@ const CHAIN: &str = r#"{
   "deadlines": [{"job": "g3", "by": 500}, {"from": "g1", "to": "g3", "within": 350}]
 }"#;
 
+/// Checks that `method`'s estimate of [`CHAIN`] is the Normal(`mean`, `var`)
+/// makespan: its moments, and the miss probability of the absolute deadline
+/// (by 500) under that normal.
+fn assert_normal_makespan(method: &str, estimate: &Estimate, mean: f64, var: f64) {
+    let makespan = &estimate.makespan;
+    assert_close(&format!("{method} mean"), makespan.mean, mean);
+    assert_close(&format!("{method} variance"), makespan.sd.powi(2), var);
+    let p_miss = sf((500.0 - mean) / var.sqrt());
+    assert_close(&format!("{method} p_miss 0"), estimate.p_miss[0], p_miss);
+}
+
 #[test]
 fn a_chain_is_exact_for_clark_and_for_the_paper() {
     let (problem, plan) = compile(
@@ -374,13 +365,7 @@ fn a_chain_is_exact_for_clark_and_for_the_paper() {
     let mean: f64 = clamped.iter().map(|c| c.0).sum::<f64>() + wait;
     let var: f64 = clamped.iter().map(|c| c.1).sum();
     let clark = clark::estimate(&problem, &plan);
-    assert_close("clark mean", clark.makespan.mean, mean);
-    assert_close("clark variance", clark.makespan.sd.powi(2), var);
-    assert_close(
-        "clark p_miss 0",
-        clark.p_miss[0],
-        sf((500.0 - mean) / var.sqrt()),
-    );
+    assert_normal_makespan("clark", &clark, mean, var);
     // finish(g3) - start(g1) = everything but w1.
     let (m_w, v_w) = clamped[0];
     assert_close(
@@ -392,13 +377,7 @@ fn a_chain_is_exact_for_clark_and_for_the_paper() {
     let mean: f64 = jobs.iter().map(|j| j.0).sum::<f64>() + wait;
     let var: f64 = jobs.iter().map(|j| j.1 * j.1).sum();
     let paper = bound_paper::estimate(&problem, &plan);
-    assert_close("paper mean", paper.makespan.mean, mean);
-    assert_close("paper variance", paper.makespan.sd.powi(2), var);
-    assert_close(
-        "paper p_miss 0",
-        paper.p_miss[0],
-        sf((500.0 - mean) / var.sqrt()),
-    );
+    assert_normal_makespan("paper", &paper, mean, var);
     // The paper's relative deadline: finish(g3)'s Gaussian against start(g1)'s mean.
     assert_close(
         "paper p_miss 1",

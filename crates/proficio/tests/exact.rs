@@ -172,33 +172,46 @@ fn hri_three_agents(tasks: usize, seed: u64) -> Problem {
     Problem::from_file(file).unwrap()
 }
 
+/// Solves `problem` exhaustively and by the MILP and checks that the two
+/// agree on feasibility and (to 1e-6) on the makespan, that both solutions
+/// re-evaluate to the makespan they claim, and the greedy law against the
+/// optimum. `case` names the problem in failure messages. Returns whether the
+/// problem is feasible.
+fn check_exhaustive_and_milp_agree(problem: &Problem, case: &str) -> bool {
+    let by_enumeration = enumerate(problem);
+    let by_milp = solve(problem);
+    let feasible = match (&by_enumeration, &by_milp) {
+        (Some(e), Some(m)) => {
+            assert!(
+                (e.makespan - m.makespan).abs() <= 1e-6,
+                "{case}: exhaustive {} but MILP {}",
+                e.makespan,
+                m.makespan
+            );
+            check_reevaluates(problem, e);
+            check_reevaluates(problem, m);
+            true
+        }
+        (None, None) => false,
+        _ => panic!(
+            "{case}: exhaustive {:?} but MILP {:?}",
+            by_enumeration.map(|s| s.makespan),
+            by_milp.map(|s| s.makespan)
+        ),
+    };
+    check_greedy_law(problem, by_enumeration.map(|s| s.makespan));
+    feasible
+}
+
 #[test]
 fn exhaustive_and_milp_agree_on_tiny_random_problems() {
     let (mut feasible, mut infeasible) = (0, 0);
     for seed in 0..300 {
-        let problem = tiny_problem(seed);
-        let by_enumeration = enumerate(&problem);
-        let by_milp = solve(&problem);
-        match (&by_enumeration, &by_milp) {
-            (Some(e), Some(m)) => {
-                assert!(
-                    (e.makespan - m.makespan).abs() <= 1e-6,
-                    "seed {seed}: exhaustive {} but MILP {}",
-                    e.makespan,
-                    m.makespan
-                );
-                check_reevaluates(&problem, e);
-                check_reevaluates(&problem, m);
-                feasible += 1;
-            }
-            (None, None) => infeasible += 1,
-            _ => panic!(
-                "seed {seed}: exhaustive {:?} but MILP {:?}",
-                by_enumeration.map(|s| s.makespan),
-                by_milp.map(|s| s.makespan)
-            ),
+        if check_exhaustive_and_milp_agree(&tiny_problem(seed), &format!("seed {seed}")) {
+            feasible += 1;
+        } else {
+            infeasible += 1;
         }
-        check_greedy_law(&problem, by_enumeration.map(|s| s.makespan));
     }
     // Both kinds of outcome were exercised.
     assert!(
@@ -239,21 +252,7 @@ fn exhaustive_and_milp_agree_on_small_benchmark_shaped_problems() {
     for tasks in [4, 5, 6, 7] {
         for seed in 0..4 {
             let problem = hri_three_agents(tasks, seed);
-            let by_enumeration = enumerate(&problem);
-            let by_milp = solve(&problem);
-            match (&by_enumeration, &by_milp) {
-                (Some(e), Some(m)) => {
-                    assert!(
-                        (e.makespan - m.makespan).abs() <= 1e-6,
-                        "{tasks} tasks, seed {seed}"
-                    );
-                    check_reevaluates(&problem, e);
-                    check_reevaluates(&problem, m);
-                }
-                (None, None) => {}
-                _ => panic!("{tasks} tasks, seed {seed}: the solvers disagree on feasibility"),
-            }
-            check_greedy_law(&problem, by_enumeration.map(|s| s.makespan));
+            check_exhaustive_and_milp_agree(&problem, &format!("{tasks} tasks, seed {seed}"));
         }
     }
 }

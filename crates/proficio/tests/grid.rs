@@ -6,9 +6,14 @@
 //! probabilities, `sqrt(p (1 - p) / n) / density` for quantiles, the density
 //! estimated from the sample). Every seed is fixed; no tolerance is tuned to one.
 
+mod common;
+
+use common::{
+    ann_and_bob, compile, generated_problem, max_of_two_normals, people_and_robot, quantile_at,
+    weld_glue_chain,
+};
 use proficio::evaluation::Estimate;
 use proficio::evaluators::grid::{GridConfig, estimate_grid_bound, estimate_quadrature, grid_step};
-use proficio::generate::{GeneratorConfig, generate};
 use proficio::montecarlo::{empirical_quantile, sample};
 use proficio::normal::{cdf, clamped_mean, inverse_cdf, pdf, sf};
 use proficio::{JobId, MonteCarlo, Plan, Problem, Schedule};
@@ -24,20 +29,12 @@ const SAMPLES: usize = 200_000;
 
 const LEVELS: [f64; 4] = [0.5, 0.9, 0.95, 0.99];
 
-fn compile(problem_json: &str, schedule_json: &str) -> (Problem, Plan) {
-    let problem = Problem::from_json(problem_json).expect("valid problem");
-    let schedule = Schedule::from_json(&problem, schedule_json).expect("valid schedule");
-    let plan = Plan::new(&problem, &schedule);
-    (problem, plan)
-}
-
-fn quantile_at(estimate: &Estimate, p: f64) -> f64 {
-    estimate
-        .quantiles
-        .iter()
-        .find(|q| (q.p - p).abs() < 1e-12)
-        .unwrap_or_else(|| panic!("no reported quantile at {p}"))
-        .makespan
+/// The default grid with the step set to `step`.
+fn with_step(step: f64) -> GridConfig {
+    GridConfig {
+        step: Some(step),
+        ..GridConfig::default()
+    }
 }
 
 fn default_step(plan: &Plan) -> f64 {
@@ -61,26 +58,13 @@ fn chain() -> (Problem, Plan, f64, f64, f64) {
     let by = mean + sd;
     // finish(g2) - start(g1) = d(g1) + d(w2) + d(g2): missed with probability sf(0.5).
     let within = 200.0 + weld(1.0) + 0.5 * WINDOW_SD;
-    let problem_json = format!(
-        r#"{{
-          "version": 1,
-          "agents": [{{"id": "ann", "kind": "human"}}],
-          "skills": [
-            {{"agent": "ann", "task": "weld", "c": 60, "k": 60, "beta": 0.5, "sd": 8}},
-            {{"agent": "ann", "task": "glue", "c": 100, "k": 0, "beta": 0, "sd": 5}}
-          ],
-          "jobs": [
-            {{"id": "w1", "task": "weld"}}, {{"id": "g1", "task": "glue"}},
-            {{"id": "w2", "task": "weld"}}, {{"id": "g2", "task": "glue"}},
-            {{"id": "w3", "task": "weld"}}
-          ],
-          "deadlines": [{{"job": "w3", "by": {by}}},
-                        {{"from": "g1", "to": "g2", "within": {within}}}]
-        }}"#
-    );
-    let (problem, plan) = compile(
-        &problem_json,
-        r#"{"version": 1, "agents": {"ann": ["w1", "g1", "w2", "g2", "w3"]}}"#,
+    let (problem, plan) = weld_glue_chain(
+        "",
+        "",
+        &format!(
+            r#"{{"job": "w3", "by": {by}}},
+               {{"from": "g1", "to": "g2", "within": {within}}}"#
+        ),
     );
     (problem, plan, mean, sd, by)
 }
@@ -161,18 +145,7 @@ fn the_grid_bound_of_a_chain_lies_within_a_cell_per_job_above_the_exact_sum() {
 /// ann does a (100, sd 10) and bob b (95, sd 15) in parallel: the makespan's
 /// cdf is exactly Phi((t - 100) / 10) Phi((t - 95) / 15).
 fn parallel_pair() -> (Problem, Plan) {
-    compile(
-        r#"{
-          "version": 1,
-          "agents": [{"id": "ann", "kind": "human"}, {"id": "bob", "kind": "human"}],
-          "skills": [
-            {"agent": "ann", "task": "a", "c": 100, "k": 0, "beta": 0, "sd": 10},
-            {"agent": "bob", "task": "b", "c": 95, "k": 0, "beta": 0, "sd": 15}
-          ],
-          "jobs": [{"id": "a1", "task": "a"}, {"id": "b1", "task": "b"}]
-        }"#,
-        r#"{"version": 1, "agents": {"ann": ["a1"], "bob": ["b1"]}}"#,
-    )
+    ann_and_bob("human", (100.0, 10.0), (95.0, 15.0), "")
 }
 
 fn pair_cdf(t: f64) -> f64 {
@@ -189,26 +162,29 @@ fn pair_quantile(p: f64) -> f64 {
     0.5 * (a + b)
 }
 
+/// The parallel pair estimated by `estimator` at the default step, that step,
+/// and at each of [`LEVELS`] `(p, estimated quantile, exact quantile)`.
+fn estimate_parallel_pair(
+    estimator: fn(&Problem, &Plan, &GridConfig) -> Estimate,
+) -> (Estimate, f64, Vec<(f64, f64, f64)>) {
+    let (problem, plan) = parallel_pair();
+    let estimate = estimator(&problem, &plan, &GridConfig::default());
+    let quantiles = LEVELS
+        .into_iter()
+        .map(|p| (p, quantile_at(&estimate, p), pair_quantile(p)))
+        .collect();
+    (estimate, default_step(&plan), quantiles)
+}
+
 #[test]
 fn quadrature_of_a_parallel_pair_is_the_product_of_the_cdfs() {
-    let (problem, plan) = parallel_pair();
-    let h = default_step(&plan);
-    let q = estimate_quadrature(&problem, &plan, &GridConfig::default());
-    for p in LEVELS {
-        let exact = pair_quantile(p);
-        let got = quantile_at(&q, p);
+    let (q, h, quantiles) = estimate_parallel_pair(estimate_quadrature);
+    for (p, got, exact) in quantiles {
         assert!((got - exact).abs() < 1e-3 * exact, "{p}: {got} vs {exact}");
         assert!((got - exact).abs() < h / 8.0, "{p}: {got} vs {exact}");
     }
     // Clark's moments are exact for the max of two independent normals.
-    let (m1, s1, m2, s2) = (100.0f64, 10.0f64, 95.0f64, 15.0f64);
-    let theta = (s1 * s1 + s2 * s2).sqrt();
-    let alpha = (m1 - m2) / theta;
-    let mean = m1 * cdf(alpha) + m2 * cdf(-alpha) + theta * pdf(alpha);
-    let second = (m1 * m1 + s1 * s1) * cdf(alpha)
-        + (m2 * m2 + s2 * s2) * cdf(-alpha)
-        + (m1 + m2) * theta * pdf(alpha);
-    let sd = (second - mean * mean).sqrt();
+    let (mean, sd) = max_of_two_normals(100.0, 10.0, 95.0, 15.0);
     assert!(
         (q.makespan.mean - mean).abs() < 1e-3 * h,
         "{} vs {mean}",
@@ -224,12 +200,8 @@ fn quadrature_of_a_parallel_pair_is_the_product_of_the_cdfs() {
 
 #[test]
 fn the_grid_bound_of_a_parallel_pair_lies_within_two_cells_above_the_product() {
-    let (problem, plan) = parallel_pair();
-    let h = default_step(&plan);
-    let b = estimate_grid_bound(&problem, &plan, &GridConfig::default());
-    for p in LEVELS {
-        let exact = pair_quantile(p);
-        let got = quantile_at(&b, p);
+    let (_, h, quantiles) = estimate_parallel_pair(estimate_grid_bound);
+    for (p, got, exact) in quantiles {
         assert!(
             got >= exact && got <= exact + 2.0 * h,
             "{p}: {got} vs {exact}"
@@ -270,14 +242,7 @@ fn quadrature_of_clamped_durations_has_the_clamped_mean() {
         q.makespan.mean
     );
     // A finer grid shrinks the error at least as h^2.
-    let fine = estimate_quadrature(
-        &problem,
-        &plan,
-        &GridConfig {
-            step: Some(h / 4.0),
-            ..GridConfig::default()
-        },
-    );
+    let fine = estimate_quadrature(&problem, &plan, &with_step(h / 4.0));
     assert!((fine.makespan.mean - want).abs() < tolerance / 16.0);
     let b = estimate_grid_bound(&problem, &plan, &GridConfig::default());
     assert!(b.makespan.mean >= want && b.makespan.mean <= want + 2.0 * h);
@@ -286,19 +251,13 @@ fn quadrature_of_clamped_durations_has_the_clamped_mean() {
 #[test]
 fn a_deterministic_plan_is_exact_to_a_cell() {
     // sd 0 everywhere: durations 10.3 and 7.05, a wait of 2.2, no randomness.
-    let (problem, plan) = compile(
-        r#"{
-          "version": 1,
-          "agents": [{"id": "ann", "kind": "robot"}, {"id": "bob", "kind": "robot"}],
-          "skills": [
-            {"agent": "ann", "task": "a", "c": 10.3, "k": 0, "beta": 0, "sd": 0},
-            {"agent": "bob", "task": "b", "c": 7.05, "k": 0, "beta": 0, "sd": 0}
-          ],
-          "jobs": [{"id": "a1", "task": "a"}, {"id": "b1", "task": "b"}],
+    let (problem, plan) = ann_and_bob(
+        "robot",
+        (10.3, 0.0),
+        (7.05, 0.0),
+        r#",
           "precedence": [{"before": "a1", "after": "b1", "wait": 2.2}],
-          "deadlines": [{"job": "b1", "by": 19.6}, {"job": "b1", "by": 19.5}]
-        }"#,
-        r#"{"version": 1, "agents": {"ann": ["a1"], "bob": ["b1"]}}"#,
+          "deadlines": [{"job": "b1", "by": 19.6}, {"job": "b1", "by": 19.5}]"#,
     );
     let exact = 10.3 + 2.2 + 7.05;
     let h = default_step(&plan);
@@ -329,17 +288,7 @@ const SKILLS: &str = r#"
   {"agent": "robo", "task": "fetch", "c": 20,  "k": 0,  "beta": 0,   "sd": 1}"#;
 
 fn dag_problem(jobs: &str, precedence: &str, deadlines: &str) -> String {
-    format!(
-        r#"{{
-          "version": 1,
-          "agents": [{{"id": "ann", "kind": "human"}}, {{"id": "bob", "kind": "human"}},
-                     {{"id": "robo", "kind": "robot"}}],
-          "skills": [{SKILLS}],
-          "jobs": [{jobs}],
-          "precedence": [{precedence}],
-          "deadlines": [{deadlines}]
-        }}"#
-    )
+    people_and_robot(SKILLS, jobs, precedence, deadlines)
 }
 
 /// A few small DAGs: a diamond with a shared predecessor and a relative
@@ -514,12 +463,7 @@ fn the_grid_bound_is_close_to_monte_carlo_at_the_95_level() {
 /// A generated problem and a schedule that deals the jobs, in a topological
 /// order of the precedences, round-robin to the agents skilled for them.
 fn generated(jobs: usize, seed: u64) -> (Problem, Plan) {
-    let config = GeneratorConfig {
-        jobs,
-        agents: 3,
-        ..Default::default()
-    };
-    let problem = Problem::from_file(generate(&config, seed).expect("valid config")).unwrap();
+    let problem = generated_problem(jobs, seed);
     let n = problem.jobs().len();
     let mut placed = vec![false; n];
     let mut order = Vec::with_capacity(n);
@@ -554,14 +498,7 @@ fn halving_the_step_moves_quadrature_quantiles_by_less_than_a_thousandth() {
     let (problem, plan) = generated(50, 7);
     let h = default_step(&plan);
     let coarse = estimate_quadrature(&problem, &plan, &GridConfig::default());
-    let fine = estimate_quadrature(
-        &problem,
-        &plan,
-        &GridConfig {
-            step: Some(h / 2.0),
-            ..GridConfig::default()
-        },
-    );
+    let fine = estimate_quadrature(&problem, &plan, &with_step(h / 2.0));
     for p in LEVELS {
         let (a, b) = (quantile_at(&coarse, p), quantile_at(&fine, p));
         println!(

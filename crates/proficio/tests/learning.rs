@@ -425,9 +425,8 @@ fn update_works_on_skills_without_learning_state() {
         );
     }
     // The same input gives the same output.
-    let a = learning::update(&file, &problem, &observations, &UpdateConfig::default()).unwrap();
-    let b = learning::update(&file, &problem, &observations, &UpdateConfig::default()).unwrap();
-    assert_eq!(a, b);
+    let update = || learning::update(&file, &problem, &observations, &UpdateConfig::default());
+    assert_eq!(update().unwrap(), update().unwrap());
 }
 
 #[test]
@@ -686,6 +685,41 @@ impl FirstRepetition {
         let se_r2 = (var / n).sqrt() / (plain * plain);
         (r2.sqrt(), se_r2 / (2.0 * r2.sqrt()))
     }
+
+    /// Prints the measurement under `label` (seen with `--nocapture`).
+    fn report(&self, label: &str) {
+        eprintln!(
+            "{label}: estimated share {:.3?}; RMSE of the first repetition's mean (vs c + k) \
+             plain {:.2} s, informed {:.2} s, ratio {:.3} (se {:.3}); vs a sampled duration {:.2?}; \
+             informed - plain squared error {:.2} (se {:.2})",
+            self.share,
+            self.rmse().0,
+            self.rmse().1,
+            self.ratio().0,
+            self.ratio().1,
+            self.rmse_observed(),
+            self.difference().0,
+            self.difference().1,
+        );
+    }
+}
+
+/// The claim both settings of the measurement make: where people's speed is
+/// shared across tasks, the informed prior's RMSE is at least a quarter lower
+/// and significantly lower; where it is not, the informed prior is no worse
+/// beyond noise.
+fn assert_informed_prior_helps_only_when_shared(with: &FirstRepetition, without: &FirstRepetition) {
+    let (ratio, _) = with.ratio();
+    assert!(ratio < 0.75, "shared: RMSE ratio {ratio}");
+    let (d, se) = with.difference();
+    assert!(d < -4.0 * se, "shared: {d} (se {se})");
+    let (d, se) = without.difference();
+    assert!(d < 3.0 * se, "not shared: {d} (se {se})");
+    assert!(
+        without.ratio().0 < 1.01,
+        "not shared: {:?}",
+        without.ratio()
+    );
 }
 
 /// Tasks of each generated problem of [`first_repetitions`].
@@ -814,39 +848,14 @@ fn first_repetitions(
 #[test]
 fn learning_across_tasks_predicts_untried_tasks_of_generated_people_better() {
     let [with, without] = first_repetitions(&[11, 12], 30, 6, 100);
-    for (name, m) in [("shared", &with), ("not shared", &without)] {
-        eprintln!(
-            "generator, {name}: estimated share {:.3?}; RMSE of the first repetition's mean (vs c + k) \
-             plain {:.2} s, informed {:.2} s, ratio {:.3} (se {:.3}); vs a sampled duration {:.2?}; \
-             informed - plain squared error {:.2} (se {:.2})",
-            m.share,
-            m.rmse().0,
-            m.rmse().1,
-            m.ratio().0,
-            m.ratio().1,
-            m.rmse_observed(),
-            m.difference().0,
-            m.difference().1,
-        );
-    }
-    // Shared speed: at least a quarter lower, and significantly lower.
-    let (ratio, _) = with.ratio();
-    assert!(ratio < 0.75, "shared: RMSE ratio {ratio}");
-    let (d, se) = with.difference();
-    assert!(d < -4.0 * se, "shared: {d} (se {se})");
-    // Not shared: the estimate finds (about) no person effect for c and k, and
-    // the informed prior is no worse beyond noise.
+    with.report("generator, shared");
+    without.report("generator, not shared");
+    assert_informed_prior_helps_only_when_shared(&with, &without);
+    // Not shared: the estimate also finds (about) no person effect for c and k.
     assert!(
         without.share[0] < 0.2 && without.share[1] < 0.2,
         "{:?}",
         without.share
-    );
-    let (d, se) = without.difference();
-    assert!(d < 3.0 * se, "not shared: {d} (se {se})");
-    assert!(
-        without.ratio().0 < 1.01,
-        "not shared: {:?}",
-        without.ratio()
     );
 }
 
@@ -972,32 +981,9 @@ fn first_repetitions_simulated(share: f64, people: usize, seed: u64) -> FirstRep
 fn learning_across_tasks_predicts_untried_tasks_of_simulated_people_better() {
     let with = first_repetitions_simulated(0.7, 200, 21);
     let without = first_repetitions_simulated(0.0, 200, 22);
-    for (name, m) in [("share 0.7", &with), ("share 0", &without)] {
-        eprintln!(
-            "simulated, {name}: estimated share {:.3?}; RMSE of the first repetition's mean (vs c + k) \
-             plain {:.2} s, informed {:.2} s, ratio {:.3} (se {:.3}); vs a sampled duration {:.2?}; \
-             informed - plain squared error {:.2} (se {:.2})",
-            m.share,
-            m.rmse().0,
-            m.rmse().1,
-            m.ratio().0,
-            m.ratio().1,
-            m.rmse_observed(),
-            m.difference().0,
-            m.difference().1,
-        );
-    }
-    let (ratio, _) = with.ratio();
-    assert!(ratio < 0.75, "shared: RMSE ratio {ratio}");
-    let (d, se) = with.difference();
-    assert!(d < -4.0 * se, "shared: {d} (se {se})");
-    let (d, se) = without.difference();
-    assert!(d < 3.0 * se, "not shared: {d} (se {se})");
-    assert!(
-        without.ratio().0 < 1.01,
-        "not shared: {:?}",
-        without.ratio()
-    );
+    with.report("simulated, share 0.7");
+    without.report("simulated, share 0");
+    assert_informed_prior_helps_only_when_shared(&with, &without);
 }
 
 /// The person effect of the bundled pilot: finite, in range, the same from

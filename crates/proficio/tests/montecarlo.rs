@@ -6,6 +6,9 @@
 
 use std::f64::consts::PI;
 
+mod common;
+
+use common::{ann_and_bob, compile, max_of_two_normals, weld_glue_chain};
 use proficio::evaluation::evaluate_montecarlo;
 use proficio::evaluation::{Evaluation, evaluate_mean};
 use proficio::montecarlo::{CHUNK, Samples, sample};
@@ -22,13 +25,6 @@ const NORMAL_QUANTILES: [(f64, f64); 4] = [
     (0.95, 1.644_853_626_951_472_2),
     (0.99, 2.326_347_874_040_840_8),
 ];
-
-fn compile(problem_json: &str, schedule_json: &str) -> (Problem, Plan) {
-    let problem = Problem::from_json(problem_json).expect("valid problem");
-    let schedule = Schedule::from_json(&problem, schedule_json).expect("valid schedule");
-    let plan = Plan::new(&problem, &schedule);
-    (problem, plan)
-}
 
 fn run(problem: &Problem, plan: &Plan, samples: usize, seed: u64) -> Evaluation {
     evaluate_montecarlo(problem, plan, MonteCarlo { samples, seed })
@@ -94,30 +90,14 @@ fn chain() -> Chain {
     let within = g1 + w2 + g2 + 0.5 * window_sd;
     // Deadline 2: finish(w2) = d(w1) + d(g1) + d(w2), by its mean - 1 sd: sf(-1).
     let by_w2 = (w1 + g1 + w2) - (2.0 * v_weld + v_glue).sqrt();
-    let problem_json = format!(
-        r#"{{
-          "version": 1,
-          "risk": 0.3,
-          "agents": [{{"id": "ann", "kind": "human"}}],
-          "skills": [
-            {{"agent": "ann", "task": "weld", "c": 60, "k": 60, "beta": 0.5, "sd": 8}},
-            {{"agent": "ann", "task": "glue", "c": 100, "k": 0, "beta": 0, "sd": 5}}
-          ],
-          "jobs": [
-            {{"id": "w1", "task": "weld"}}, {{"id": "g1", "task": "glue"}},
-            {{"id": "w2", "task": "weld"}}, {{"id": "g2", "task": "glue"}},
-            {{"id": "w3", "task": "weld", "min": 0}}
-          ],
-          "deadlines": [
-            {{"job": "w3", "by": {by_last}}},
-            {{"from": "g1", "to": "g2", "within": {within}}},
-            {{"job": "w2", "by": {by_w2}}}
-          ]
-        }}"#
-    );
-    let (problem, plan) = compile(
-        &problem_json,
-        r#"{"version": 1, "agents": {"ann": ["w1", "g1", "w2", "g2", "w3"]}}"#,
+    let (problem, plan) = weld_glue_chain(
+        r#""risk": 0.3,"#,
+        r#", "min": 0"#,
+        &format!(
+            r#"{{"job": "w3", "by": {by_last}}},
+               {{"from": "g1", "to": "g2", "within": {within}}},
+               {{"job": "w2", "by": {by_w2}}}"#
+        ),
     );
     Chain {
         problem,
@@ -208,24 +188,14 @@ fn a_chain_misses_deadlines_with_the_normal_tail_probability() {
 // Two parallel jobs: the makespan is the maximum of two independent normals.
 // ---------------------------------------------------------------------------
 
-/// ann does job a (mean `ma`, sd `sa`), bob does job b (mean `mb`, sd `sb`), both
+/// ann does job a1 (mean `ma`, sd `sa`), bob does job b1 (mean `mb`, sd `sb`), both
 /// with an absolute deadline `by`; the makespan is max(a, b).
 fn parallel(ma: f64, sa: f64, mb: f64, sb: f64, by: f64) -> (Problem, Plan) {
-    let problem_json = format!(
-        r#"{{
-          "version": 1,
-          "agents": [{{"id": "ann", "kind": "human"}}, {{"id": "bob", "kind": "human"}}],
-          "skills": [
-            {{"agent": "ann", "task": "weld", "c": {ma}, "k": 0, "beta": 0, "sd": {sa}}},
-            {{"agent": "bob", "task": "glue", "c": {mb}, "k": 0, "beta": 0, "sd": {sb}}}
-          ],
-          "jobs": [{{"id": "a", "task": "weld"}}, {{"id": "b", "task": "glue"}}],
-          "deadlines": [{{"job": "a", "by": {by}}}, {{"job": "b", "by": {by}}}]
-        }}"#
-    );
-    compile(
-        &problem_json,
-        r#"{"version": 1, "agents": {"ann": ["a"], "bob": ["b"]}}"#,
+    ann_and_bob(
+        "human",
+        (ma, sa),
+        (mb, sb),
+        &format!(r#", "deadlines": [{{"job": "a1", "by": {by}}}, {{"job": "b1", "by": {by}}}]"#),
     )
 }
 
@@ -269,13 +239,7 @@ fn two_different_parallel_jobs_have_the_exact_moments_of_a_maximum() {
     let n = CHAIN_SAMPLES;
     let (problem, plan) = parallel(m1, s1, m2, s2, by);
     let eval = run(&problem, &plan, n, 5);
-    let theta = (s1 * s1 + s2 * s2).sqrt();
-    let alpha = (m1 - m2) / theta;
-    let mean = m1 * cdf(alpha) + m2 * cdf(-alpha) + theta * pdf(alpha);
-    let second = (m1 * m1 + s1 * s1) * cdf(alpha)
-        + (m2 * m2 + s2 * s2) * cdf(-alpha)
-        + (m1 + m2) * theta * pdf(alpha);
-    let sd = (second - mean * mean).sqrt();
+    let (mean, sd) = max_of_two_normals(m1, s1, m2, s2);
     assert_within("E[max]", eval.makespan.mean, mean, sd / (n as f64).sqrt());
     let p_all = cdf((by - m1) / s1) * cdf((by - m2) / s2);
     assert_within(

@@ -14,9 +14,12 @@
 //!
 //! (bob has already done one weld, p = 0, so his first weld in a list is p = 1.)
 
+mod common;
+
+use common::{compile, people_and_robot};
 use proficio::evaluation::evaluate_mean;
 use proficio::evaluation::evaluate_montecarlo;
-use proficio::{MonteCarlo, Plan, Problem, Schedule, Timing};
+use proficio::{MonteCarlo, Timing};
 
 /// `ln 2` as written in the JSON below.
 const LN2: &str = "0.6931471805599453";
@@ -36,24 +39,7 @@ fn skills() -> String {
 
 /// A problem with agents ann, bob (humans) and robo (robot) and the given lists.
 fn problem(skills: &str, jobs: &str, precedence: &str, deadlines: &str) -> String {
-    format!(
-        r#"{{
-          "version": 1,
-          "agents": [{{"id": "ann", "kind": "human"}}, {{"id": "bob", "kind": "human"}},
-                     {{"id": "robo", "kind": "robot"}}],
-          "skills": [{skills}],
-          "jobs": [{jobs}],
-          "precedence": [{precedence}],
-          "deadlines": [{deadlines}]
-        }}"#
-    )
-}
-
-fn compile(problem_json: &str, schedule_json: &str) -> (Problem, Plan) {
-    let problem = Problem::from_json(problem_json).expect("valid problem");
-    let schedule = Schedule::from_json(&problem, schedule_json).expect("valid schedule");
-    let plan = Plan::new(&problem, &schedule);
-    (problem, plan)
+    people_and_robot(skills, jobs, precedence, deadlines)
 }
 
 /// Checks the expected timing against `(job, start, finish)` triples computed by
