@@ -2,57 +2,17 @@
 //! `proficio experiment learning`: outputs, exit statuses, and messages that
 //! name the file, the place in it and the problem.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+mod common;
 
+use common::{describe, example, fails, run_in as proficio, write};
 use serde_json::{Value, json};
+use std::path::Path;
 use tempfile::TempDir;
-
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-
-fn example(name: &str) -> PathBuf {
-    Path::new(ROOT).join("examples").join(name)
-}
-
-fn proficio(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_proficio"))
-        .current_dir(dir)
-        .env_remove("RUST_BACKTRACE")
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the binary runs")
-}
-
-fn describe(output: &Output) -> String {
-    format!(
-        "status: {:?}\n--- stdout ---\n{}\n--- stderr ---\n{}",
-        output.status.code(),
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    )
-}
 
 fn succeeds(dir: &Path, args: &[&str]) -> Value {
     let output = proficio(dir, args);
     assert_eq!(output.status.code(), Some(0), "{}", describe(&output));
     serde_json::from_slice(&output.stdout).expect("JSON on stdout")
-}
-
-/// Runs a command that must fail with exit status 2 and a message containing every `expected`.
-fn fails(dir: &Path, args: &[&str], expected: &[&str]) {
-    let output = proficio(dir, args);
-    assert_eq!(output.status.code(), Some(2), "{}", describe(&output));
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    for e in expected {
-        assert!(stderr.contains(e), "missing `{e}`:\n{}", describe(&output));
-    }
-    assert!(!stderr.contains("panicked"), "{}", describe(&output));
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    std::fs::write(dir.join(name), text).unwrap();
-    name.to_string()
 }
 
 fn pilot() -> String {
@@ -98,17 +58,16 @@ fn prior_gives_a_skill_per_task_with_its_learning_state() {
     for s in share {
         assert!((0.0..1.0).contains(&s.as_f64().unwrap()), "{share:?}");
     }
-    let one = succeeds(
-        dir.path(),
-        &[
-            "prior",
-            &pilot(),
-            "--agent",
-            "n",
-            "--tasks",
-            "build-car,build-boat",
-        ],
-    );
+    let pilot = pilot();
+    let two_tasks = [
+        "prior",
+        &pilot,
+        "--agent",
+        "n",
+        "--tasks",
+        "build-car,build-boat",
+    ];
+    let one = succeeds(dir.path(), &two_tasks);
     let tasks: Vec<&str> = one["skills"]
         .as_array()
         .unwrap()
@@ -117,17 +76,7 @@ fn prior_gives_a_skill_per_task_with_its_learning_state() {
         .collect();
     assert_eq!(tasks, ["build-car", "build-boat"]);
     // Deterministic.
-    let again = succeeds(
-        dir.path(),
-        &[
-            "prior",
-            &pilot(),
-            "--agent",
-            "n",
-            "--tasks",
-            "build-car,build-boat",
-        ],
-    );
+    let again = succeeds(dir.path(), &two_tasks);
     assert_eq!(one, again);
 }
 

@@ -83,26 +83,33 @@ fn fake_python(dir: &Path, body: &str) -> String {
     path.display().to_string()
 }
 
+/// The experiment in `dir` with only the peer, on one problem at a hundredth
+/// of the time; the interpreter is a fake one that reports OR-Tools 9.15 when
+/// asked for its version (`-c`) and otherwise runs `peer` (a shell script).
+#[cfg(unix)]
+fn one_peer_problem(dir: &Path, peer: &str) -> Output {
+    let python = fake_python(
+        dir,
+        &format!("if [ \"$1\" = \"-c\" ]; then echo 9.15; exit 0; fi\n{peer}"),
+    );
+    let flags = [
+        "--peer-only",
+        "--peer-problems",
+        "1",
+        "--peer-time-scale",
+        "0.01",
+    ];
+    experiment(dir, &flags, Some(&python))
+}
+
 #[cfg(unix)]
 #[test]
 fn a_failing_peer_is_an_error_with_its_stderr() {
     let dir = TempDir::new().unwrap();
-    let python = fake_python(
+    let output = one_peer_problem(
         dir.path(),
-        r#"if [ "$1" = "-c" ]; then echo 9.15; exit 0; fi
-echo "cp_sat_peer: error: something broke" >&2
+        r#"echo "cp_sat_peer: error: something broke" >&2
 exit 1"#,
-    );
-    let output = experiment(
-        dir.path(),
-        &[
-            "--peer-only",
-            "--peer-problems",
-            "1",
-            "--peer-time-scale",
-            "0.01",
-        ],
-        Some(&python),
     );
     assert_eq!(output.status.code(), Some(2), "{}", stderr(&output));
     let message = stderr(&output);
@@ -115,10 +122,9 @@ exit 1"#,
 fn invalid_peer_schedules_are_reported_not_fatal() {
     let dir = TempDir::new().unwrap();
     // A peer that answers every problem with a schedule for an unknown agent.
-    let python = fake_python(
+    let output = one_peer_problem(
         dir.path(),
-        r#"if [ "$1" = "-c" ]; then echo 9.15; exit 0; fi
-while [ $# -gt 0 ]; do
+        r#"while [ $# -gt 0 ]; do
   case "$1" in
     --schedule) schedule=$2; shift ;;
     --status) status=$2; shift ;;
@@ -127,17 +133,6 @@ while [ $# -gt 0 ]; do
 done
 echo '{"version": 1, "agents": {"nobody": ["task-1#1"]}}' > "$schedule"
 echo '{"status": "feasible", "objective": 1.0, "bound": 1.0, "wall_time": 0.0}' > "$status""#,
-    );
-    let output = experiment(
-        dir.path(),
-        &[
-            "--peer-only",
-            "--peer-problems",
-            "1",
-            "--peer-time-scale",
-            "0.01",
-        ],
-        Some(&python),
     );
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     let out = dir.path().join("out");

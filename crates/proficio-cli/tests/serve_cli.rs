@@ -8,6 +8,9 @@ use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::process::{Child, Command, Stdio};
 
+mod common;
+
+use common::scheduled_jobs;
 use serde_json::{Value, json};
 
 const LEGO: &str = include_str!("../../../examples/lego-cell.json");
@@ -55,23 +58,10 @@ fn request(addr: &str, method: &str, path: &str, body: Option<&Value>) -> (u16, 
 
 fn times(view: &Value) -> Value {
     let problem: Value = serde_json::from_str(LEGO).unwrap();
-    let task = |job: &str| {
-        problem["jobs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|j| j["id"] == job)
-            .unwrap()["task"]
-            .clone()
-    };
-    let mut observations = Vec::new();
-    for (agent, jobs) in view["schedule"]["agents"].as_object().unwrap() {
-        for job in jobs.as_array().unwrap() {
-            let job = job.as_str().unwrap();
-            observations
-                .push(json!({"agent": agent, "task": task(job), "job": job, "duration": 55.0}));
-        }
-    }
+    let observations: Vec<Value> = scheduled_jobs(&problem, &view["schedule"])
+        .into_iter()
+        .map(|(agent, task, job)| json!({"agent": agent, "task": task, "job": job, "duration": 55.0}))
+        .collect();
     json!({"version": 1, "observations": observations})
 }
 
@@ -114,38 +104,30 @@ fn killed_and_restarted(db: &str) {
     server.wait().unwrap();
 }
 
-#[test]
-fn serve_refuses_an_open_address_without_a_token() {
+/// Runs `proficio serve --addr ADDR --db DB`, which must refuse to start with
+/// exit status 2; returns what it printed on stderr.
+fn serve_refused(addr: &str, db: &str) -> String {
     let output = Command::new(env!("CARGO_BIN_EXE_proficio"))
-        .args([
-            "serve",
-            "--addr",
-            "0.0.0.0:0",
-            "--db",
-            "/nonexistent/never.db",
-        ])
+        .args(["serve", "--addr", addr, "--db", db])
         .output()
         .unwrap();
     assert_eq!(output.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&output.stderr);
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+#[test]
+fn serve_refuses_an_open_address_without_a_token() {
+    let stderr = serve_refused("0.0.0.0:0", "/nonexistent/never.db");
     assert!(stderr.contains("without --token"), "{stderr}");
 }
 
 #[test]
 fn serve_names_an_unreachable_database_without_its_password() {
     // Nothing listens on port 1 of loopback: the connection is refused at once.
-    let output = Command::new(env!("CARGO_BIN_EXE_proficio"))
-        .args([
-            "serve",
-            "--addr",
-            "127.0.0.1:0",
-            "--db",
-            "postgresql://ann:s3cret@127.0.0.1:1/proficio",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(output.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&output.stderr);
+    let stderr = serve_refused(
+        "127.0.0.1:0",
+        "postgresql://ann:s3cret@127.0.0.1:1/proficio",
+    );
     assert!(
         stderr.contains(
             "cannot connect to PostgreSQL at postgresql://ann:***@127.0.0.1:1/proficio: \

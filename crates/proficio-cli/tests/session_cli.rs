@@ -1,23 +1,14 @@
 //! `proficio simulate` and `proficio session`: a whole session through the
 //! command line, and bad rounds of times refused without touching the file.
 
-use std::path::Path;
-use std::process::{Command, Output, Stdio};
+mod common;
 
+use std::path::Path;
+use std::process::Output;
+
+use common::{LEGO_PATH, run_in, scheduled_jobs};
 use serde_json::{Value, json};
 use tempfile::TempDir;
-
-const LEGO_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/lego-cell.json");
-
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_proficio"))
-        .env_remove("RUST_BACKTRACE")
-        .current_dir(dir)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the binary runs")
-}
 
 fn ok(output: &Output) -> String {
     assert!(
@@ -53,23 +44,10 @@ fn new_session(dir: &Path, strategy: &str) -> Value {
 /// Times for the open round of a session document: every job `seconds` long.
 fn times_for(session: &Value, seconds: f64) -> Value {
     let open = session["history"].as_array().unwrap().last().unwrap();
-    let template = &session["template"];
-    let task_of = |job: &str| {
-        template["jobs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|j| j["id"] == job)
-            .unwrap()["task"]
-            .clone()
-    };
-    let mut observations = Vec::new();
-    for (agent, jobs) in open["schedule"]["agents"].as_object().unwrap() {
-        for job in jobs.as_array().unwrap() {
-            let job = job.as_str().unwrap();
-            observations.push(json!({"agent": agent, "task": task_of(job), "duration": seconds}));
-        }
-    }
+    let observations: Vec<Value> = scheduled_jobs(&session["template"], &open["schedule"])
+        .into_iter()
+        .map(|(agent, task, _)| json!({"agent": agent, "task": task, "duration": seconds}))
+        .collect();
     json!({"version": 1, "observations": observations})
 }
 

@@ -1,23 +1,15 @@
 //! `proficio solve` through the real binary.
 
-use std::path::Path;
-use std::process::{Command, Output, Stdio};
+mod common;
 
+use std::path::Path;
+use std::process::Output;
+
+use common::{LEGO_PATH as LEGO, LEGO_SCHEDULE_PATH as LEGO_SCHEDULE, proficio_in};
 use tempfile::TempDir;
 
-const LEGO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/lego-cell.json");
-const LEGO_SCHEDULE: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../examples/lego-cell.schedule.json"
-);
-
 fn run(dir: &Path, args: &[&str], threads: Option<&str>) -> Output {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_proficio"));
-    command
-        .current_dir(dir)
-        .args(args)
-        .stdin(Stdio::null())
-        .env_remove("RUST_BACKTRACE");
+    let mut command = proficio_in(dir, args);
     if let Some(t) = threads {
         command.env("RAYON_NUM_THREADS", t);
     }

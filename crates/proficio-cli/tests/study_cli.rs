@@ -5,13 +5,14 @@
 //! sessions of each of two strategies (two people and a robot, three rounds),
 //! not recorded data.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+mod common;
 
+use std::path::{Path, PathBuf};
+use std::process::{Output, Stdio};
+
+use common::{ROOT, describe, fails, proficio_in, write};
 use serde_json::Value;
 use tempfile::TempDir;
-
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 
 fn example() -> String {
     Path::new(ROOT)
@@ -21,19 +22,12 @@ fn example() -> String {
         .to_string()
 }
 
+/// Runs `proficio ARGS` in `dir` with `stdin` (if any) on standard input.
 fn proficio(dir: &Path, args: &[&str], stdin: Option<&str>) -> Output {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_proficio"));
-    command
-        .current_dir(dir)
-        .env_remove("RUST_BACKTRACE")
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+    let mut command = proficio_in(dir, args);
+    command.stdout(Stdio::piped()).stderr(Stdio::piped());
     match stdin {
-        None => command
-            .stdin(Stdio::null())
-            .output()
-            .expect("the binary runs"),
+        None => command.output().expect("the binary runs"),
         Some(text) => {
             use std::io::Write;
             let mut child = command
@@ -51,35 +45,10 @@ fn proficio(dir: &Path, args: &[&str], stdin: Option<&str>) -> Output {
     }
 }
 
-fn describe(output: &Output) -> String {
-    format!(
-        "status: {:?}\n--- stdout ---\n{}\n--- stderr ---\n{}",
-        output.status.code(),
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    )
-}
-
 fn succeeds(dir: &Path, args: &[&str]) -> String {
     let output = proficio(dir, args, None);
     assert_eq!(output.status.code(), Some(0), "{}", describe(&output));
     String::from_utf8(output.stdout).unwrap()
-}
-
-/// Runs a command that must fail with exit status 2 and a message containing every `expected`.
-fn fails(dir: &Path, args: &[&str], expected: &[&str]) {
-    let output = proficio(dir, args, None);
-    assert_eq!(output.status.code(), Some(2), "{}", describe(&output));
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    for e in expected {
-        assert!(stderr.contains(e), "missing `{e}`:\n{}", describe(&output));
-    }
-    assert!(!stderr.contains("panicked"), "{}", describe(&output));
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    std::fs::write(dir.join(name), text).unwrap();
-    name.to_string()
 }
 
 #[test]

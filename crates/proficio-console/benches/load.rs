@@ -28,7 +28,11 @@ use proficio_console::store::{self, ScratchDatabase, Store};
 use proficio_console::{Config, app};
 use serde_json::{Value, json};
 
-const LEGO: &str = include_str!("../../../examples/lego-cell.json");
+// The tests' helpers: the bundled cell and its job-to-task map.
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::LEGO;
 
 /// Sessions per concurrency level.
 const SESSIONS: usize = 32;
@@ -62,22 +66,6 @@ const SMOKE: Bounds = Bounds {
     reads: 10,
     cap: Duration::from_secs(5),
 };
-
-/// The job-to-task map of the template, to write observations.
-fn tasks() -> HashMap<String, String> {
-    let lego: Value = serde_json::from_str(LEGO).unwrap();
-    lego["jobs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|j| {
-            (
-                j["id"].as_str().unwrap().to_string(),
-                j["task"].as_str().unwrap().to_string(),
-            )
-        })
-        .collect()
-}
 
 /// One time per job of the view's open round.
 fn times_for(view: &Value, tasks: &HashMap<String, String>) -> String {
@@ -233,7 +221,8 @@ async fn run_level(base: String, bounds: Bounds, clients: usize) -> (Figures, Fi
             view,
         });
     }
-    let tasks = Arc::new(tasks());
+    // The job-to-task map of the template, to write observations.
+    let tasks = Arc::new(common::task_of_job());
 
     // Records: each client records the open round of its sessions in turn.
     let started = Instant::now();
