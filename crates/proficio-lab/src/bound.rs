@@ -11,6 +11,7 @@ use proficio::montecarlo::{MonteCarlo, empirical_quantile, quantile_standard_err
 use proficio::risk::RiskAllocation;
 use proficio::search::greedy::earliest_deadline_first;
 use proficio::{Method, Plan, Problem};
+use serde::Deserialize;
 
 use proficio::stats::{mean, percentile};
 
@@ -19,7 +20,8 @@ use crate::report::{prepare_out, write_file};
 use crate::{LabError, Progress};
 
 /// The settings of the bound experiment (`proficio experiment bound`).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct BoundExperiment {
     /// Directory for report.md, results.csv and the plots (created if missing).
     pub out: PathBuf,
@@ -36,6 +38,21 @@ pub struct BoundExperiment {
     /// Minimum time spent timing each method on each schedule, in milliseconds
     /// (fast methods are repeated until it is reached).
     pub timing_ms: u64,
+}
+
+impl Default for BoundExperiment {
+    /// The command line's defaults (`proficio experiment bound --help`), with no folder.
+    fn default() -> Self {
+        BoundExperiment {
+            out: PathBuf::new(),
+            problems: 30,
+            sizes: vec![25, 50, 75, 100, 200],
+            agents: 3,
+            samples: 100_000,
+            seed: 1,
+            timing_ms: 20,
+        }
+    }
 }
 
 /// The methods compared, in report order; the last is the reference.
@@ -299,10 +316,10 @@ pub fn run(settings: &BoundExperiment, progress: &dyn Progress) -> Result<(), La
 
     let report = report(settings, &cases)?;
     write_file(&settings.out, "report.md", &report)?;
-    eprintln!(
-        "proficio: wrote {} (and results.csv, time.svg, speedup.svg, conservatism.svg)",
+    progress.note(&format!(
+        "wrote {} (and results.csv, time.svg, speedup.svg, conservatism.svg)",
         settings.out.join("report.md").display()
-    );
+    ));
     Ok(())
 }
 

@@ -10,13 +10,15 @@ use proficio::learning::experiment::{
 };
 use proficio::stats::{median, wilcoxon_signed_rank};
 use rayon::prelude::*;
+use serde::Deserialize;
 
 use crate::chart::{Series, line_chart};
 use crate::report::{prepare_out, write_file};
 use crate::{LabError, Progress};
 
 /// The settings of the learning experiment (`proficio experiment learning`).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct LearningExperiment {
     /// Directory for report.md, results.csv and the plots (created if missing).
     pub out: PathBuf,
@@ -32,6 +34,21 @@ pub struct LearningExperiment {
     pub bootstrap: usize,
     /// Base seed.
     pub seed: u64,
+}
+
+impl Default for LearningExperiment {
+    /// The command line's defaults (`proficio experiment learning --help`), with no folder.
+    fn default() -> Self {
+        LearningExperiment {
+            out: PathBuf::new(),
+            instances: 50,
+            population: 50,
+            iterations: 20,
+            noisy_scale: 2.0,
+            bootstrap: 100,
+            seed: 1,
+        }
+    }
 }
 
 /// The paper's figures: median total error of the population model and of its
@@ -206,11 +223,11 @@ pub fn run(settings: &LearningExperiment, progress: &dyn Progress) -> Result<(),
         &by_repetition(&classes[0])?,
     )?;
     write_file(&settings.out, "report.md", &report(settings, &classes))?;
-    eprintln!(
-        "proficio: wrote {} (and results.csv, {}, error-by-repetition.svg)",
+    progress.note(&format!(
+        "wrote {} (and results.csv, {}, error-by-repetition.svg)",
         settings.out.join("report.md").display(),
         plots.join(", ")
-    );
+    ));
     Ok(())
 }
 

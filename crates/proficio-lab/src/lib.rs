@@ -120,6 +120,9 @@ pub trait Progress: Sync {
     fn advance(&self);
     /// The work is over.
     fn finish(&self);
+    /// A line for the user: what was written, or a slow step that begins
+    /// (creating the CP-SAT peer's environment).
+    fn note(&self, text: &str);
 }
 
 /// Progress that nobody watches.
@@ -131,4 +134,5 @@ impl Progress for Silent {
     fn message(&self, _: &str) {}
     fn advance(&self) {}
     fn finish(&self) {}
+    fn note(&self, _: &str) {}
 }

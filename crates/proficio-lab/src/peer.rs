@@ -183,7 +183,7 @@ impl Peer {
     /// Finds (or creates) the interpreter, checks that it imports CP-SAT, and
     /// writes the script into `out`. This runs before any table, so that a
     /// missing Python fails at once.
-    pub fn prepare(settings: &PeerSettings) -> Result<Peer, LabError> {
+    pub fn prepare(settings: &PeerSettings, progress: &dyn Progress) -> Result<Peer, LabError> {
         if settings.workers == 0 {
             return Err(LabError::Usage("--peer-workers must be at least 1".into()));
         }
@@ -198,7 +198,9 @@ impl Peer {
                 let venv = PathBuf::from(VENV);
                 let python = venv.join("bin").join("python");
                 if !python.exists() {
-                    eprintln!("proficio: creating {VENV} and installing {ORTOOLS} from PyPI");
+                    progress.note(&format!(
+                        "creating {VENV} and installing {ORTOOLS} from PyPI"
+                    ));
                     run_program(
                         Path::new("python3"),
                         &["-m".into(), "venv".into(), venv.display().to_string()],

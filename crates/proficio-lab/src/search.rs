@@ -11,6 +11,7 @@ use proficio::search::greedy::earliest_deadline_first;
 use proficio::search::objective::{Objective, Scorer};
 use proficio::search::solve::{SolveConfig, solve, start_from};
 use proficio::{Plan, Problem};
+use serde::Deserialize;
 
 use crate::peer::{self, Peer, PeerSettings};
 use proficio::benchmarks::noisy_benchmark;
@@ -21,7 +22,8 @@ use crate::report::{prepare_out, write_file};
 use crate::{LabError, Progress};
 
 /// The settings of the search experiment (`proficio experiment search`).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SearchExperiment {
     /// Directory for report.md, results.csv and the plots (created if missing).
     pub out: PathBuf,
@@ -46,6 +48,24 @@ pub struct SearchExperiment {
     pub peer_only: bool,
 }
 
+impl Default for SearchExperiment {
+    /// The command line's defaults (`proficio experiment search --help`), with no folder.
+    fn default() -> Self {
+        SearchExperiment {
+            out: PathBuf::new(),
+            problems: 5,
+            time_limit: 2.0,
+            seed: 1,
+            peer: None,
+            peer_time_scale: 1.0,
+            peer_problems: None,
+            peer_workers: 1,
+            python: None,
+            peer_only: false,
+        }
+    }
+}
+
 impl SearchExperiment {
     /// The settings of the peer comparison.
     pub fn peer_settings(&self) -> PeerSettings {
@@ -61,7 +81,8 @@ impl SearchExperiment {
 }
 
 /// A peer solver of the search experiment.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum PeerSolver {
     /// Google OR-Tools' CP-SAT, from PyPI.
     CpSat,
@@ -303,7 +324,7 @@ pub fn run(settings: &SearchExperiment, progress: &dyn Progress) -> Result<(), L
     // The peer is checked before any table runs, so that a missing Python
     // fails at once rather than after minutes of search.
     let peer = match settings.peer {
-        Some(PeerSolver::CpSat) => Some(Peer::prepare(&settings.peer_settings())?),
+        Some(PeerSolver::CpSat) => Some(Peer::prepare(&settings.peer_settings(), progress)?),
         None => None,
     };
     let own = if settings.peer_only {
@@ -384,15 +405,15 @@ pub fn run(settings: &SearchExperiment, progress: &dyn Progress) -> Result<(), L
         written.push("peer.csv");
     }
     write_file(&settings.out, "report.md", &report)?;
-    eprintln!(
-        "proficio: wrote {}{}",
+    progress.note(&format!(
+        "wrote {}{}",
         settings.out.join("report.md").display(),
         if written.is_empty() {
             String::new()
         } else {
             format!(" (and {})", written.join(", "))
         }
-    );
+    ));
     Ok(())
 }
 

@@ -16,6 +16,7 @@ use proficio::online::session::Settings;
 use proficio::online::{Strategy, TeamConfig};
 use proficio::stats::{mean, sample_sd};
 use proficio::study::{self, StudyRow};
+use serde::Deserialize;
 
 use crate::chart::{Series, line_chart};
 use crate::in_file;
@@ -24,7 +25,8 @@ use crate::study_report::{markdown_sections, write_plots};
 use crate::{LabError, Progress};
 
 /// The settings of the study experiment (`proficio experiment study`).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct StudyExperiment {
     /// Directory for report.md, results.csv, sessions.csv and the plots (created if missing).
     pub out: PathBuf,
@@ -49,6 +51,7 @@ pub struct StudyExperiment {
     /// of the paired differences).
     pub lambdas: Vec<f64>,
     /// The strategy whose weight the sweep varies (annealed or explore-exploit).
+    #[serde(deserialize_with = "strategy_by_name")]
     pub sweep_strategy: Strategy,
     /// Skip the sweep.
     pub no_sweep: bool,
@@ -56,6 +59,40 @@ pub struct StudyExperiment {
     pub sweep_only: bool,
     /// Base seed (session i of every strategy uses seed + i).
     pub seed: u64,
+}
+
+impl Default for StudyExperiment {
+    /// The command line's defaults (`proficio experiment study --help`), with no
+    /// folder and the bundled cell's file as the template's name.
+    fn default() -> Self {
+        StudyExperiment {
+            out: PathBuf::new(),
+            problem: "examples/lego-cell.json".into(),
+            sessions: 15,
+            rounds: 5,
+            generations: proficio::online::session::DEFAULT_GENERATIONS,
+            shared: 0.7,
+            transfer: 0.0,
+            no_replan: false,
+            sweep_sessions: 20,
+            lambdas: vec![0.0, 25.0, 50.0, 100.0, 200.0],
+            sweep_strategy: Strategy::Annealed,
+            no_sweep: false,
+            sweep_only: false,
+            seed: 1,
+        }
+    }
+}
+
+/// A strategy by its name (`annealed`, `explore-exploit`, ...).
+fn strategy_by_name<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Strategy, D::Error> {
+    let name = String::deserialize(d)?;
+    Strategy::from_name(&name).ok_or_else(|| {
+        serde::de::Error::custom(format!(
+            "unknown strategy `{name}` (expected one of {})",
+            Strategy::ALL.map(Strategy::as_str).join(", ")
+        ))
+    })
 }
 
 /// One condition of the experiment.
@@ -405,8 +442,8 @@ pub fn run(
         report.push_str(&replan_section(standard, replan, &strategies));
     }
     write_file(&settings.out, "report.md", &report)?;
-    eprintln!(
-        "proficio: wrote report.md{}{} and plots to {}",
+    progress.note(&format!(
+        "wrote report.md{}{} and plots to {}",
         if outcomes.is_empty() {
             ""
         } else {
@@ -414,7 +451,7 @@ pub fn run(
         },
         if sweep.is_some() { ", sweep.csv" } else { "" },
         settings.out.display()
-    );
+    ));
     Ok(())
 }
 

@@ -148,4 +148,70 @@ impl Progress for Bar {
             bar.finish_and_clear();
         }
     }
+
+    fn note(&self, text: &str) {
+        match self.bar() {
+            // Above a running bar, so that the bar is drawn again below it.
+            Some(bar) if !bar.is_finished() => bar.suspend(|| eprintln!("proficio: {text}")),
+            _ => eprintln!("proficio: {text}"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+    use crate::args::{Cli, Command};
+
+    fn experiment(words: &[&str]) -> ExperimentCommand {
+        let mut argv = vec!["proficio", "experiment"];
+        argv.extend_from_slice(words);
+        match Cli::try_parse_from(argv)
+            .expect("the arguments parse")
+            .command
+        {
+            Command::Experiment(command) => command,
+            _ => unreachable!("an experiment was parsed"),
+        }
+    }
+
+    /// The flags' defaults are the settings' defaults, which Python uses.
+    #[test]
+    fn the_flags_default_to_the_libraries_settings() {
+        let out = std::path::PathBuf::from("out");
+        let ExperimentCommand::Bound(args) = experiment(&["bound", "--out", "out"]) else {
+            unreachable!()
+        };
+        let expected = BoundExperiment {
+            out: out.clone(),
+            ..BoundExperiment::default()
+        };
+        assert_eq!(bound(&args), expected);
+        let ExperimentCommand::Learning(args) = experiment(&["learning", "--out", "out"]) else {
+            unreachable!()
+        };
+        let expected = LearningExperiment {
+            out: out.clone(),
+            ..LearningExperiment::default()
+        };
+        assert_eq!(learning(&args), expected);
+        let ExperimentCommand::Search(args) = experiment(&["search", "--out", "out"]) else {
+            unreachable!()
+        };
+        let expected = SearchExperiment {
+            out: out.clone(),
+            ..SearchExperiment::default()
+        };
+        assert_eq!(search(&args), expected);
+        let ExperimentCommand::Study(args) = experiment(&["study", "--out", "out"]) else {
+            unreachable!()
+        };
+        let expected = StudyExperiment {
+            out,
+            ..StudyExperiment::default()
+        };
+        assert_eq!(study(&args), expected);
+    }
 }
