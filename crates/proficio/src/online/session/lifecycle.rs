@@ -3,6 +3,9 @@
 //! and the only ways it changes, each all-or-nothing: recording a round's
 //! times ([`Session::record`]), a front end's own plan for the open round
 //! ([`Session::choose`]) and re-planning within a round ([`Session::replan`]).
+//! Each keeps the session's validated values (the problem of the current
+//! skills, each round's schedule) in step with its document, so that a
+//! round's schedule is validated once: when it is planned, chosen or read.
 
 use super::across_tasks::inform_across_tasks;
 use super::document::{agent_kind, check_settings, with_skills};
@@ -51,10 +54,12 @@ impl Session {
             strategy: config.strategy,
             estimator,
             problem,
+            schedules: Vec::new(),
         };
-        let first = session.plan_round(1);
+        let (first, schedule) = session.plan_round(1);
         session.file.lambda_scale = lambda_scale(first.expected.makespan);
         session.file.history.push(first);
+        session.schedules.push(schedule);
         Ok(session)
     }
 
@@ -137,6 +142,10 @@ impl Session {
             ));
         }
         let last = file.history.len() - 1;
+        // A schedule valid for the template is valid for the current skills,
+        // and the same value: both problems have the same agents, jobs,
+        // precedences and agent-task pairs, which is all a schedule depends on.
+        let mut schedules = Vec::with_capacity(file.history.len());
         for (i, round) in file.history.iter().enumerate() {
             let place = format!("history[{i}]");
             if round.round as usize != i + 1 {
@@ -187,6 +196,7 @@ impl Session {
                     ));
                 }
             }
+            schedules.push(schedule);
         }
         let finished_rounds = file.history.iter().filter(|r| r.times.is_some()).count();
         if finished_rounds == file.history.len() && file.history.len() < file.rounds as usize {
@@ -200,6 +210,7 @@ impl Session {
             strategy,
             estimator,
             problem,
+            schedules,
         })
     }
 
@@ -247,9 +258,8 @@ impl Session {
                 format!("the file's times are for round {stated}, but the open round is {open}"),
             ));
         }
-        let entry = self.file.history.last().expect("a session has a round");
-        let schedule = Schedule::from_file(&self.problem, &entry.schedule)?;
-        let recorded_times = match_times(&self.problem, &schedule, times)?;
+        let schedule = self.schedules.last().expect("a session has a round");
+        let recorded_times = match_times(&self.problem, schedule, times)?;
         let durations: Vec<f64> = recorded_times.iter().map(|t| t.duration).collect();
         let makespan = if recorded_times.iter().all(|t| t.finish.is_some()) {
             recorded_times
@@ -257,7 +267,7 @@ impl Session {
                 .filter_map(|t| t.finish)
                 .fold(0.0, f64::max)
         } else {
-            let plan = Plan::new(&self.problem, &schedule);
+            let plan = Plan::new(&self.problem, schedule);
             let slot_durations: Vec<f64> = (0..plan.len())
                 .map(|s| durations[plan.job(s).index()])
                 .collect();
@@ -297,15 +307,17 @@ impl Session {
             &self.file.settings.person_effect,
             self.estimator,
         )?;
-        let problem = Problem::from_file(updated.clone())?;
+        let skills = updated.skills.clone();
+        let problem = Problem::from_file(updated)?;
         let entry = self.file.history.last_mut().expect("a session has a round");
         entry.times = Some(recorded);
         entry.makespan = Some(makespan);
-        self.file.skills = updated.skills;
+        self.file.skills = skills;
         self.problem = problem;
         if open < self.file.rounds {
-            let planned = self.plan_round(open + 1);
+            let (planned, schedule) = self.plan_round(open + 1);
             self.file.history.push(planned);
+            self.schedules.push(schedule);
         }
         Ok(())
     }
@@ -359,8 +371,9 @@ impl Session {
             }
         };
         let exploit = self.exploiting_schedule(round);
-        let entry = self.round_entry(round, schedule, &exploit, lambda);
+        let entry = self.round_entry(round, &schedule, &exploit, lambda);
         *self.file.history.last_mut().expect("a session has a round") = entry;
+        *self.schedules.last_mut().expect("a session has a round") = schedule;
         Ok(())
     }
 
@@ -391,7 +404,7 @@ impl Session {
                 expected: "a finite time >= 0".into(),
             });
         }
-        let schedule = Schedule::from_file(&self.problem, &open.schedule)?;
+        let schedule = self.schedules.last().expect("a session has a round");
         let mut file = with_skills(&self.file.template, &self.file.skills);
         let mut pinned = vec![false; file.jobs.len()];
         for (i, p) in progress.iter().enumerate() {
@@ -455,6 +468,7 @@ impl Session {
         }
         entry.schedule = replanned;
         entry.replans = replans;
+        *self.schedules.last_mut().expect("an open round") = best;
         Ok(true)
     }
 }

@@ -11,7 +11,8 @@
 //! observed skill re-estimated, practice carried forward, and the next round
 //! planned).
 //!
-//! The value is plain data plus a validated problem: [`Session::to_json`]
+//! The value is plain data plus the validated problem of the current skills
+//! and each round's validated schedule: [`Session::to_json`]
 //! writes the versioned document of `FORMAT.md` ("Session file"), and
 //! [`Session::from_json`] reads and checks it, so a file, a database row or a
 //! server's memory can keep it, and a session read back continues exactly as
@@ -60,13 +61,22 @@ use crate::model::Problem;
 use crate::online::strategy::Strategy;
 use crate::schedule::Schedule;
 
-/// A session: its document and the validated problem of its current skills.
+/// A session: its document and the validated values it plans with (the
+/// problem of its current skills, each round's schedule).
+///
+/// The validated values are not serialised: [`Session::from_file`] rebuilds
+/// them from the document it checks, and every change keeps them and the
+/// document in step, so that nothing re-reads the document while the session
+/// runs.
 #[derive(Clone, Debug)]
 pub struct Session {
     file: SessionFile,
     strategy: Strategy,
     estimator: Estimator,
+    /// The template's jobs with the current skills.
     problem: Problem,
+    /// Each round's schedule (the one it runs by), in `file.history`'s order.
+    schedules: Vec<Schedule>,
 }
 
 /// An [`InputError::Invalid`] at `place`: what every check of a session reports.
@@ -155,7 +165,104 @@ impl Session {
 
     /// The schedule of round `round` (from 1), validated against the template.
     pub fn schedule_of(&self, round: u32) -> Option<Schedule> {
-        let entry = self.file.history.get((round as usize).checked_sub(1)?)?;
-        Schedule::from_file(&self.problem, &entry.schedule).ok()
+        self.schedules
+            .get((round as usize).checked_sub(1)?)
+            .cloned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::format::{FORMAT_VERSION, ObservationEntry, ObservationsFile};
+    use crate::online::strategy::PAPER_LAMBDA;
+    use crate::search::greedy::earliest_deadline_first;
+
+    fn session() -> Session {
+        let template = crate::parse::from_text(crate::bundled::LEGO_CELL).unwrap();
+        let config = SessionConfig {
+            strategy: Strategy::Custom,
+            rounds: 3,
+            seed: 4,
+            name: None,
+            settings: Settings {
+                generations: 30,
+                ..Settings::default()
+            },
+        };
+        Session::new(template, config).unwrap()
+    }
+
+    /// The held schedules are those of the document, here and once read back.
+    fn assert_in_step(session: &Session, what: &str) {
+        let read = Session::from_json(&session.to_json()).unwrap();
+        assert_eq!(session.schedules.len(), session.history().len(), "{what}");
+        for (i, entry) in session.history().iter().enumerate() {
+            let parsed = Schedule::from_file(session.problem(), &entry.schedule).unwrap();
+            assert_eq!(session.schedules[i], parsed, "{what}, round {}", i + 1);
+            assert_eq!(
+                read.schedules[i],
+                parsed,
+                "{what}, read back, round {}",
+                i + 1
+            );
+        }
+    }
+
+    /// Every job of the open round taking `duration`, in the schedule's order.
+    fn times(session: &Session, duration: f64) -> ObservationsFile {
+        let problem = session.problem();
+        let schedule = session.schedule_of(session.round()).unwrap();
+        let observations = schedule
+            .lists()
+            .iter()
+            .enumerate()
+            .flat_map(|(a, list)| list.iter().map(move |&job| (a, job)))
+            .map(|(a, job)| ObservationEntry {
+                agent: problem.agents()[a].name.clone(),
+                task: problem.task(problem.job(job).task).name.clone(),
+                duration,
+                job: Some(problem.job(job).name.clone()),
+                finish: None,
+            })
+            .collect();
+        ObservationsFile {
+            version: FORMAT_VERSION,
+            round: None,
+            observations,
+        }
+    }
+
+    #[test]
+    fn the_held_schedules_follow_every_change_of_the_document() {
+        let mut session = session();
+        assert_in_step(&session, "new");
+        let start = earliest_deadline_first(session.problem());
+        let file = start.to_file(session.problem());
+        session.choose(RoundChoice::Schedule(file)).unwrap();
+        assert_in_step(&session, "a chosen schedule");
+        // The first job of the longest list overran by far: the rest may move.
+        let schedule = session.schedule_of(1).unwrap();
+        let list = schedule.lists().iter().max_by_key(|l| l.len()).unwrap();
+        let progress = [JobProgress {
+            job: session.problem().job(list[0]).name.clone(),
+            start: 0.0,
+            duration: Some(5000.0),
+        }];
+        assert!(
+            session.replan(5000.0, &progress).unwrap(),
+            "the overrun moves work"
+        );
+        assert_in_step(&session, "re-planned");
+        session.record(1, &times(&session, 60.0)).unwrap();
+        assert_in_step(&session, "round 1 recorded");
+        session.choose(RoundChoice::Lambda(PAPER_LAMBDA)).unwrap();
+        assert_in_step(&session, "a chosen weight");
+        // A refused record changes neither the document nor what it holds.
+        assert!(session.record(2, &times(&session, -1.0)).is_err());
+        assert_in_step(&session, "refused times");
+        session.record(2, &times(&session, 50.0)).unwrap();
+        session.record(3, &times(&session, 40.0)).unwrap();
+        assert_in_step(&session, "finished");
     }
 }

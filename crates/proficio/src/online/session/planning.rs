@@ -58,11 +58,11 @@ impl Session {
     pub(super) fn round_entry(
         &self,
         round: u32,
-        schedule: Schedule,
+        schedule: &Schedule,
         exploit: &Schedule,
         lambda: f64,
     ) -> RoundEntry {
-        let explored = moved_jobs(&self.problem, &schedule, exploit);
+        let explored = moved_jobs(&self.problem, schedule, exploit);
         let explore = !explored.is_empty();
         RoundEntry {
             round,
@@ -70,7 +70,7 @@ impl Session {
             explored,
             lambda,
             announcement: crate::online::strategy::announcement(round, explore).into(),
-            expected: expected(&self.problem, &schedule),
+            expected: expected(&self.problem, schedule),
             schedule: schedule.to_file(&self.problem),
             replans: 0,
             planned: None,
@@ -81,8 +81,9 @@ impl Session {
 
     /// Plans round `round` on the current skills: the exploiting schedule,
     /// and the strategy's own when it explores (a diversity weight, or
-    /// posterior sampling), judged against it.
-    pub(super) fn plan_round(&self, round: u32) -> RoundEntry {
+    /// posterior sampling), judged against it. Returns the round's entry and
+    /// its schedule.
+    pub(super) fn plan_round(&self, round: u32) -> (RoundEntry, Schedule) {
         let rounds = self.file.rounds;
         let mode = self
             .strategy
@@ -115,7 +116,8 @@ impl Session {
         } else {
             (exploit.clone(), 0.0)
         };
-        self.round_entry(round, schedule, &exploit, lambda)
+        let entry = self.round_entry(round, &schedule, &exploit, lambda);
+        (entry, schedule)
     }
 
     /// The fastest schedule of this round for drawn skills, over the `horizon`
