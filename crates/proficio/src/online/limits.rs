@@ -129,9 +129,14 @@ impl Settings {
 impl SessionConfig {
     /// Checks the rounds and the settings.
     pub fn check(&self) -> Result<Estimator, SettingError> {
-        within("rounds", self.rounds, 1, MAX_ROUNDS)?;
+        check_rounds(self.rounds)?;
         self.settings.check()
     }
+}
+
+/// Checks a session's number of rounds.
+pub fn check_rounds(rounds: u32) -> Result<(), SettingError> {
+    within("rounds", rounds, 1, MAX_ROUNDS)
 }
 
 impl TeamConfig {

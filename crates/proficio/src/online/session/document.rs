@@ -10,7 +10,8 @@ use super::invalid;
 use crate::error::InputError;
 use crate::evaluation::DeadlineAtRisk;
 use crate::format::{AgentKind, ObservationEntry, ProblemFile, ScheduleFile, SkillEntry};
-use crate::learning::{self, Estimator, PersonEffect};
+use crate::learning::{Estimator, PersonEffect};
+use crate::online::limits::SettingError;
 use crate::online::strategy::{PAPER_LAMBDA, Strategy};
 
 /// The session document's version.
@@ -246,46 +247,18 @@ pub enum RoundChoice {
 
 /// The estimator the settings name, once every setting is checked.
 pub(super) fn check_settings(settings: &Settings) -> Result<Estimator, InputError> {
-    if settings.generations == 0 {
-        return Err(invalid("settings.generations", "must be at least 1"));
-    }
-    if settings.population == 0 {
-        return Err(invalid("settings.population", "must be at least 1"));
-    }
-    if let Some(t) = settings.time_limit
-        && !(t.is_finite() && t > 0.0)
-    {
-        return Err(InputError::OutOfRange {
-            place: "settings.time_limit".into(),
-            value: t,
-            expected: "a positive number of seconds".into(),
-        });
-    }
-    if !(settings.lambda.is_finite() && settings.lambda >= 0.0) {
-        return Err(InputError::OutOfRange {
-            place: "settings.lambda".into(),
-            value: settings.lambda,
-            expected: "a finite weight >= 0 (the paper's is 50)".into(),
-        });
-    }
-    for (i, &share) in settings.person_effect.share.iter().enumerate() {
-        if !(0.0..=learning::person::MAX_SHARE).contains(&share) {
-            return Err(InputError::OutOfRange {
-                place: format!("settings.person_effect.share[{i}]"),
-                value: share,
-                expected: format!("a share in [0, {}]", learning::person::MAX_SHARE),
-            });
-        }
-    }
-    Estimator::from_name(&settings.estimator).ok_or_else(|| {
+    settings.check().map_err(in_document("settings."))
+}
+
+/// A setting out of the library's limits (`online::limits`) as an input error
+/// at its place in the document (`prefix` is the path of the setting's parent).
+pub(super) fn in_document(prefix: &str) -> impl Fn(SettingError) -> InputError + '_ {
+    move |error| {
         invalid(
-            "settings.estimator",
-            format!(
-                "unknown estimator `{}` (expected posterior, map or kalman)",
-                settings.estimator
-            ),
+            format!("{prefix}{}", error.setting),
+            format!("must {}, found {}", error.expected, error.found),
         )
-    })
+    }
 }
 
 /// The template with its skills replaced by `skills`.

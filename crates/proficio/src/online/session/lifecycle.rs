@@ -8,7 +8,7 @@
 //! round's schedule is validated once: when it is planned, chosen or read.
 
 use super::across_tasks::inform_across_tasks;
-use super::document::{agent_kind, check_settings, with_skills};
+use super::document::{agent_kind, check_settings, in_document, with_skills};
 use super::planning::{REPLAN_SEED, SEARCH_SEED, round_seed, search, search_from};
 use super::{
     JobProgress, RoundChoice, SESSION_VERSION, Session, SessionConfig, SessionFile, invalid,
@@ -20,6 +20,7 @@ use crate::ids::{AgentId, JobId};
 use crate::learning::{self, SkillState, UpdateConfig};
 use crate::model::Problem;
 use crate::observations::Observation;
+use crate::online::limits::check_rounds;
 use crate::online::strategy::{Strategy, lambda_scale};
 use crate::schedule::Schedule;
 use crate::timing::Plan;
@@ -29,10 +30,7 @@ impl Session {
     /// (the fastest schedule under the prior) and sets the scale of `lambda`
     /// from its expected makespan.
     pub fn new(template: ProblemFile, config: SessionConfig) -> Result<Session, InputError> {
-        if config.rounds == 0 {
-            return Err(invalid("rounds", "a session needs at least 1 round"));
-        }
-        let estimator = check_settings(&config.settings)?;
+        let estimator = config.check().map_err(in_document(""))?;
         let problem = Problem::from_file(template.clone())?;
         // Every skill's learning state must be readable before the first round.
         for (i, entry) in template.skills.iter().enumerate() {
@@ -87,9 +85,7 @@ impl Session {
                 ),
             )
         })?;
-        if file.rounds == 0 {
-            return Err(invalid("rounds", "a session needs at least 1 round"));
-        }
+        check_rounds(file.rounds).map_err(in_document(""))?;
         if !(file.lambda_scale.is_finite() && file.lambda_scale > 0.0) {
             return Err(InputError::OutOfRange {
                 place: "lambda_scale".into(),
