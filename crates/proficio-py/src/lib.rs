@@ -21,6 +21,7 @@ use proficio::evaluation::{self, EvaluateOptions};
 use proficio::format::{ObservationsFile, ProblemFile, ScheduleFile};
 use proficio::generate::{GeneratorConfig, generate as generate_problem};
 use proficio::learning::{self, Estimator, KalmanConfig, PersonEffect, PriorConfig, UpdateConfig};
+use proficio::online::limits::{SettingError, check_model_transfer};
 use proficio::online::session::{DEFAULT_GENERATIONS, DEFAULT_POPULATION};
 use proficio::online::{
     RoundChoice, Session as LibSession, SessionConfig, Settings, SimulationConfig, Strategy, Team,
@@ -563,25 +564,9 @@ fn session_config(
     person_effect: &str,
     name: Option<String>,
 ) -> PyResult<SessionConfig> {
-    if rounds == 0 {
-        return Err(input_error("rounds must be at least 1"));
-    }
-    if generations == 0 {
-        return Err(input_error("generations must be at least 1"));
-    }
-    if population == 0 {
-        return Err(input_error("population must be at least 1"));
-    }
-    if let Some(t) = time_limit
-        && !(t.is_finite() && t > 0.0)
-    {
-        return Err(input_error(format!(
-            "time_limit must be a positive number of seconds, found {t}"
-        )));
-    }
     let person_effect = PersonEffect::from_text(person_effect)
         .map_err(|e| input_error(format!("person_effect {e}")))?;
-    Ok(SessionConfig {
+    let config = SessionConfig {
         strategy,
         rounds,
         seed,
@@ -594,7 +579,15 @@ fn session_config(
             person_effect,
             ..Settings::default()
         },
-    })
+    };
+    // The library's limits, which the command line and the console share.
+    config.check().map_err(setting_error)?;
+    Ok(config)
+}
+
+/// A setting out of the library's limits, named as the keyword is.
+fn setting_error(error: SettingError) -> PyErr {
+    input_error(error.to_string())
 }
 
 fn strategy_of(name: &str) -> PyResult<Strategy> {
@@ -841,19 +834,14 @@ fn simulate(
     transfer: f64,
     model_transfer: Option<f64>,
 ) -> PyResult<Py<PyAny>> {
-    if !(spread.is_finite() && spread >= 0.0) {
-        return Err(input_error(format!(
-            "spread must be a finite number >= 0, found {spread}"
-        )));
-    }
-    if !(0.0..=1.0).contains(&shared) {
-        return Err(input_error(format!(
-            "shared must lie in [0, 1], found {shared}"
-        )));
-    }
-    check_transfer("transfer", transfer)?;
+    let team = TeamConfig {
+        spread,
+        shared,
+        transfer,
+    };
+    team.check().map_err(setting_error)?;
     let model_transfer = model_transfer.unwrap_or(transfer);
-    check_transfer("model_transfer", model_transfer)?;
+    check_model_transfer(model_transfer).map_err(setting_error)?;
     let session = session_config(
         strategy_of(strategy)?,
         rounds,
@@ -867,11 +855,7 @@ fn simulate(
     )?;
     let config = SimulationConfig {
         session,
-        team: TeamConfig {
-            spread,
-            shared,
-            transfer,
-        },
+        team,
         replan,
         model_transfer: Some(model_transfer),
     };
@@ -880,17 +864,6 @@ fn simulate(
         .detach(|| simulate_session(template, &config, seed))
         .map_err(located(problem.origin.as_deref()))?;
     to_python(py, &trace)
-}
-
-/// The command line's check of a transfer share.
-fn check_transfer(name: &str, transfer: f64) -> PyResult<()> {
-    if (0.0..=1.0).contains(&transfer) {
-        Ok(())
-    } else {
-        Err(input_error(format!(
-            "{name} must lie in [0, 1], found {transfer}"
-        )))
-    }
 }
 
 /// A simulated team: hidden learning curves drawn around each skill's prior
@@ -913,12 +886,12 @@ impl SimulatedTeam {
         shared: f64,
         transfer: f64,
     ) -> PyResult<SimulatedTeam> {
-        check_transfer("transfer", transfer)?;
         let config = TeamConfig {
             spread,
             shared,
             transfer,
         };
+        config.check().map_err(setting_error)?;
         // Seeded as `proficio simulate` seeds its team, so that a session
         // driven by this team with the same seed is the command's.
         let (team, rng) =
@@ -952,6 +925,82 @@ impl SimulatedTeam {
     }
 }
 
+/// Runs one of `proficio-lab`'s experiments (`bound`, `learning`, `search`,
+/// `study`) into the folder `out`, as `proficio experiment NAME --out OUT`
+/// does: `options` is a JSON object of its settings (the command line's flags
+/// with underscores; missing ones take the command line's defaults), and the
+/// study runs on `problem` (default: the bundled LEGO cell).
+#[pyfunction]
+#[pyo3(signature = (name, out, options, problem = None))]
+fn experiment(
+    py: Python<'_>,
+    name: &str,
+    out: &str,
+    options: &str,
+    problem: Option<&Problem>,
+) -> PyResult<()> {
+    let mut options: serde_json::Value =
+        serde_json::from_str(options).map_err(|e| input_error(format!("options: {e}")))?;
+    let Some(fields) = options.as_object_mut() else {
+        return Err(input_error("options: expected an object of settings"));
+    };
+    if fields.contains_key("out") {
+        return Err(input_error(
+            "options: give the folder as `out`, not as an option",
+        ));
+    }
+    let names_problem = fields.contains_key("problem");
+    fields.insert("out".into(), out.into());
+    fn settings<T: serde::de::DeserializeOwned>(options: serde_json::Value) -> PyResult<T> {
+        serde_json::from_value(options).map_err(|e| input_error(format!("options: {e}")))
+    }
+    let progress = proficio_lab::Silent;
+    let outcome = match name {
+        "bound" => {
+            let settings = settings(options)?;
+            py.detach(|| proficio_lab::bound::run(&settings, &progress))
+        }
+        "learning" => {
+            let settings = settings(options)?;
+            py.detach(|| proficio_lab::learning::run(&settings, &progress))
+        }
+        "search" => {
+            let settings = settings(options)?;
+            py.detach(|| proficio_lab::search::run(&settings, &progress))
+        }
+        "study" => {
+            if names_problem {
+                return Err(input_error(
+                    "options: give the round template as `problem`, a proficio.Problem",
+                ));
+            }
+            let mut settings: proficio_lab::study::StudyExperiment = settings(options)?;
+            let template = match problem {
+                Some(problem) => problem.file.clone(),
+                None => proficio::parse::from_text(LEGO_CELL).map_err(located(None))?,
+            };
+            settings.problem = match problem.and_then(|p| p.origin.clone()) {
+                Some(origin) => origin,
+                None if problem.is_some() => "problem".into(),
+                None => "the bundled LEGO cell".into(),
+            };
+            py.detach(|| proficio_lab::study::run(&settings, &template, &progress))
+        }
+        other => {
+            return Err(input_error(format!(
+                "unknown experiment `{other}` (expected bound, learning, search or study)"
+            )));
+        }
+    };
+    outcome.map_err(|e| {
+        if e.is_usage() {
+            input_error(e.to_string())
+        } else {
+            pyo3::exceptions::PyOSError::new_err(e.to_string())
+        }
+    })
+}
+
 /// The strategies a session can be given by name.
 #[pyfunction]
 fn strategies(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
@@ -974,5 +1023,6 @@ fn _proficio(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(generate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(strategies, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment, m)?)?;
     Ok(())
 }

@@ -107,10 +107,13 @@ def test_options_out_of_range_are_input_errors():
         (lambda: proficio.update(problem, proficio.Observations.from_json(
             '{"version": 1, "observations": []}'), estimator="oracle"), "unknown estimator"),
         (lambda: proficio.Session(problem, strategy="greedy"), "unknown strategy `greedy`"),
-        (lambda: proficio.Session(problem, rounds=0), "rounds must be at least 1"),
+        (lambda: proficio.Session(problem, rounds=0), "rounds must lie in [1, 100], found 0"),
+        (lambda: proficio.Session(problem, generations=10_001), "generations must lie in [1, 10000]"),
         (lambda: proficio.simulate(problem, shared=2.0), "shared must lie in [0, 1]"),
         (lambda: proficio.simulate(problem, transfer=-0.1), "transfer must lie in [0, 1]"),
         (lambda: proficio.SimulatedTeam(problem, transfer=1.5), "transfer must lie in [0, 1]"),
+        (lambda: proficio.SimulatedTeam(problem, shared=-1), "shared must lie in [0, 1]"),
+        (lambda: proficio.SimulatedTeam(problem, spread=float("nan")), "spread must be a finite"),
         (lambda: proficio.generate(jobs=0), "jobs"),
     ]
     for call, message in cases:

@@ -1,6 +1,7 @@
 """The package gives exactly the command line's output on the bundled example."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -132,3 +133,39 @@ def test_files_round_trip_and_show_plain_values(examples):
     assert sum(len(jobs) for jobs in schedule.agents.values()) == 12
     observations = proficio.Observations.from_file(str(examples / "lego-cell.observations.json"))
     assert len(observations) == len(observations.observations) > 0
+
+
+def test_an_experiment_run_from_python_is_the_commands_report(cli, examples, tmp_path):
+    options = dict(sessions=3, rounds=2, generations=5, no_replan=True, sweep_sessions=2,
+                   lambdas=[0, 50], seed=2)
+    problem = proficio.Problem.from_file(str(examples / "lego-cell.json"))
+    ours = proficio.experiment("study", tmp_path / "py", problem=problem, **options)
+    assert ours == tmp_path / "py" / "report.md"
+    flags = []
+    for key, value in options.items():
+        flag = "--" + key.replace("_", "-")
+        if value is True:
+            flags.append(flag)
+        else:
+            flags += [flag, ",".join(map(str, value)) if isinstance(value, list) else value]
+    status, _, err = cli("experiment", "study", "--out", tmp_path / "cli",
+                         "--problem", examples / "lego-cell.json", *flags)
+    assert status == 0, err
+    for name in ["results.csv", "sessions.csv", "sweep.csv"]:
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+
+    def normalised(folder):
+        text = (folder / "report.md").read_text()
+        return re.sub(r"in \d+ s on this machine", "in N s on this machine",
+                      text.replace(str(folder), "OUT"))
+
+    assert normalised(tmp_path / "py") == normalised(tmp_path / "cli")
+
+
+def test_an_experiment_refuses_unknown_settings(tmp_path):
+    with pytest.raises(proficio.InputError, match="unknown field `session`"):
+        proficio.experiment("study", tmp_path, session=3)
+    with pytest.raises(proficio.InputError, match="unknown experiment `boundary`"):
+        proficio.experiment("boundary", tmp_path)
+    with pytest.raises(proficio.InputError, match="--sessions must be at least 3"):
+        proficio.experiment("study", tmp_path, sessions=2)

@@ -15,6 +15,10 @@ True
 
 from __future__ import annotations
 
+import json as _json
+import os as _os
+import pathlib as _pathlib
+
 import numpy as _np
 
 from ._proficio import (
@@ -32,6 +36,7 @@ from ._proficio import (
     strategies,
     update,
 )
+from ._proficio import experiment as _experiment
 from ._proficio import montecarlo_makespans as _montecarlo_makespans
 
 __all__ = [
@@ -42,6 +47,7 @@ __all__ = [
     "Session",
     "SimulatedTeam",
     "evaluate",
+    "experiment",
     "generate",
     "montecarlo_makespans",
     "prior",
@@ -61,3 +67,29 @@ def montecarlo_makespans(
     return _np.asarray(
         _montecarlo_makespans(problem, schedule, samples, seed), dtype=_np.float64
     )
+
+
+def experiment(
+    name: str,
+    out: str | _os.PathLike[str],
+    problem: Problem | None = None,
+    **options: object,
+) -> _pathlib.Path:
+    """Runs the experiment ``name`` (``"bound"``, ``"learning"``, ``"search"`` or
+    ``"study"``) and writes its report into the folder ``out``, as
+    ``proficio experiment NAME --out OUT`` does, and returns the path of its
+    ``report.md``. ``options`` are the command's flags with underscores
+    (``sessions=3``, ``lambdas=[0, 50]``, ``sweep_strategy="annealed"``); those
+    not given take the command's defaults. The study runs on ``problem`` (default:
+    the bundled LEGO cell). The same settings and seed give the same report as the
+    command (the bound experiment's timings and the search's time limits aside).
+
+    >>> import proficio, tempfile
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     report = proficio.experiment("study", out, sessions=3, rounds=2,
+    ...                                  generations=5, no_replan=True, no_sweep=True)
+    ...     report.name
+    'report.md'
+    """
+    _experiment(name, _os.fspath(out), _json.dumps(options), problem)
+    return _pathlib.Path(out) / "report.md"
