@@ -22,7 +22,7 @@ use proficio::{Plan, Problem, Schedule};
 use serde::Deserialize;
 
 use proficio::benchmarks::noisy_benchmark;
-use proficio::stats::percentile;
+use proficio::stats::{geometric_mean, percentile};
 
 use crate::{LabError, Progress};
 
@@ -538,25 +538,6 @@ pub fn run(
     })
 }
 
-/// The geometric mean of positive finite values (NaN when there are none).
-fn geometric_mean(values: &[f64]) -> f64 {
-    let logs: Vec<f64> = values
-        .iter()
-        .filter(|v| v.is_finite() && **v > 0.0)
-        .map(|v| v.ln())
-        .collect();
-    if logs.is_empty() || logs.len() < values.len() {
-        // A ratio that is not finite (a search with no answer) makes the mean
-        // meaningless; say so rather than drop it.
-        return if values.is_empty() {
-            f64::NAN
-        } else {
-            f64::INFINITY
-        };
-    }
-    (logs.iter().sum::<f64>() / logs.len() as f64).exp()
-}
-
 fn percent(x: f64) -> String {
     if x.is_finite() {
         format!("{:+.2}%", 100.0 * x)
@@ -942,12 +923,5 @@ mod tests {
         assert!(answer.schedule.unwrap().is_none());
         assert!(read_peer(&problem, "{}", None).is_err());
         assert!(read_peer(&problem, "[1, 2", None).is_err());
-    }
-
-    #[test]
-    fn geometric_means_say_when_an_answer_is_missing() {
-        assert!((geometric_mean(&[0.5, 2.0]) - 1.0).abs() < 1e-12);
-        assert!(geometric_mean(&[]).is_nan());
-        assert_eq!(geometric_mean(&[1.0, f64::INFINITY]), f64::INFINITY);
     }
 }

@@ -14,7 +14,7 @@ use proficio::{Plan, Problem};
 use serde::Deserialize;
 
 use crate::peer::{self, Peer, PeerSettings};
-use proficio::benchmarks::noisy_benchmark;
+use proficio::benchmarks::{noisy_benchmark, padded_benchmark};
 use proficio::stats::{mean, percentile};
 
 use crate::chart::{Series, line_chart};
@@ -229,14 +229,7 @@ fn padded_one(
     use proficio::search::exact::milp;
     let seed = settings.seed * 15_485_863 + (tasks as u64) * 17 + index as u64;
     let noisy = noisy_benchmark(tasks, seed);
-    let z = proficio::normal::inverse_sf(noisy.risk);
-    let mut padded = noisy.clone();
-    // Rounded up to whole seconds, like the benchmark's own durations: the
-    // exact solver's optimality proof relies on integer data.
-    for skill in &mut padded.skills {
-        skill.c = (skill.c + z * skill.sd).ceil();
-        skill.sd = 0.0;
-    }
+    let padded = padded_benchmark(&noisy);
     let noisy = Problem::from_file(noisy).expect("a noisy benchmark is valid");
     let padded = Problem::from_file(padded).expect("a padded benchmark is valid");
     let judge =

@@ -146,9 +146,38 @@ pub fn noisy_benchmark(tasks: usize, seed: u64) -> ProblemFile {
     noisy
 }
 
+/// A noisy problem as a practitioner makes it deterministic for an exact
+/// solver: every duration padded to `mean + z sd`, `z` the normal quantile at
+/// `1 - risk`, rounded up to whole seconds like the benchmark's own durations
+/// (the exact solver's optimality proof relies on integer data), and no noise.
+/// The search experiment's padded exact schedule is the optimum of this.
+pub fn padded_benchmark(noisy: &ProblemFile) -> ProblemFile {
+    let z = crate::normal::inverse_sf(noisy.risk);
+    let mut padded = noisy.clone();
+    for skill in &mut padded.skills {
+        skill.c = (skill.c + z * skill.sd).ceil();
+        skill.sd = 0.0;
+    }
+    padded
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn padding_rounds_every_duration_up_to_its_quantile() {
+        let noisy = noisy_benchmark(12, 5);
+        let padded = padded_benchmark(&noisy);
+        let z = crate::normal::inverse_sf(noisy.risk);
+        assert!(z > 1.0);
+        for (n, p) in noisy.skills.iter().zip(&padded.skills) {
+            assert_eq!(p.sd, 0.0);
+            assert_eq!(p.c, p.c.ceil());
+            assert!(p.c >= n.c + z * n.sd && p.c < n.c + z * n.sd + 1.0);
+        }
+        assert_eq!(noisy.jobs, padded.jobs);
+    }
 
     #[test]
     fn the_same_seed_gives_the_same_problem() {

@@ -161,6 +161,19 @@ pub fn median(values: &[f64]) -> f64 {
     }
 }
 
+/// The geometric mean of positive ratios: NaN when there are none, infinite
+/// when one is not a positive finite number (a search with no answer makes
+/// the mean meaningless; it is said rather than dropped).
+pub fn geometric_mean(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    if values.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return f64::INFINITY;
+    }
+    (values.iter().map(|v| v.ln()).sum::<f64>() / values.len() as f64).exp()
+}
+
 /// Mid-ranks (from 1) of values, ties sharing the mean of their ranks, and the
 /// tie term `sum (t^3 - t)` over the groups of `t` tied values.
 fn mid_ranks(values: &[f64]) -> (Vec<f64>, f64) {
@@ -698,6 +711,13 @@ pub fn binomial_upper_limit(k: u64, n: u64, confidence: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn geometric_means_say_when_an_answer_is_missing() {
+        assert!((geometric_mean(&[0.5, 2.0]) - 1.0).abs() < 1e-12);
+        assert!(geometric_mean(&[]).is_nan());
+        assert_eq!(geometric_mean(&[1.0, f64::INFINITY]), f64::INFINITY);
+    }
 
     #[test]
     fn percentiles_interpolate_between_order_statistics() {
