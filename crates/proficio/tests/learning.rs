@@ -1016,3 +1016,41 @@ fn the_lego_pilot_has_a_finite_person_effect() {
         learning::person_effect("person,task,repetition,duration\na,t,0,x\n", &config).is_err()
     );
 }
+
+#[test]
+fn the_next_mean_is_the_curve_at_the_practice_that_counts() {
+    let skill = |task: &str, practice: u32| SkillEntry {
+        agent: "ann".into(),
+        task: task.into(),
+        c: 30.0,
+        k: 40.0,
+        beta: 0.5,
+        sd: 2.0,
+        practice,
+        extra: Default::default(),
+    };
+    let mut skills = vec![skill("weld", 2), skill("glue", 4)];
+    let curve = proficio::LearningCurve {
+        c: 30.0,
+        k: 40.0,
+        beta: 0.5,
+    };
+    // Without transfer only the task's own repetitions count.
+    assert_eq!(
+        proficio::learning::next_mean_of(&skills, 0),
+        curve.mean_after(2.0)
+    );
+    skills[0].extra.insert(
+        proficio::model::TRANSFER_FIELD.into(),
+        serde_json::json!(0.25),
+    );
+    // With it, a quarter of the four repetitions of glue counts toward weld.
+    assert_eq!(
+        proficio::learning::next_mean_of(&skills, 0),
+        curve.mean_after(3.0)
+    );
+    assert_eq!(
+        proficio::learning::next_mean_of(&skills, 1),
+        curve.mean_after(4.0)
+    );
+}

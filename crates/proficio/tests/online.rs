@@ -670,3 +670,36 @@ fn skill_progress_is_the_current_estimate_against_the_times_in_order() {
     assert!(session.skill_progress("zoe", "build-car").is_none());
     assert!(session.skill_progress("alex", "build-rocket").is_none());
 }
+
+#[test]
+fn a_rounds_observed_timing_is_its_recorded_times() {
+    let config = simulation(Strategy::ExploreExploit, TeamConfig::default());
+    let trace = simulate(&lego(), &config, 3).unwrap();
+    let problem = proficio::Problem::from_file(lego()).unwrap();
+    for round in &trace.rounds {
+        let schedule = proficio::Schedule::from_file(&problem, &round.schedule).unwrap();
+        let plan = proficio::Plan::new(&problem, &schedule);
+        let timing = round.observed_timing(&problem, &plan);
+        assert!(
+            (timing.makespan - round.makespan).abs() < 1e-9,
+            "round {}: {} against {}",
+            round.round,
+            timing.makespan,
+            round.makespan
+        );
+        for o in &round.observations {
+            let job = problem.job_by_name(o.job.as_deref().unwrap()).unwrap();
+            let finish = o.finish.expect("a simulated round records finishes");
+            assert_eq!(timing.finish[job.index()], finish);
+            assert!((timing.start[job.index()] - (finish - o.duration)).abs() < 1e-9);
+        }
+        // Without the finishes, the timing semantics on the durations give the
+        // same makespan: nothing re-planned, so nobody waited for anything else.
+        let mut bare = round.clone();
+        for o in &mut bare.observations {
+            o.finish = None;
+        }
+        let semantics = bare.observed_timing(&problem, &plan).makespan;
+        assert!((semantics - round.makespan).abs() < 1e-6, "{semantics}");
+    }
+}

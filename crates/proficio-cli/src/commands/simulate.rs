@@ -6,7 +6,7 @@ use comfy_table::Cell;
 use proficio::format::{AgentKind, SkillEntry};
 use proficio::online::limits::check_model_transfer;
 use proficio::online::{SimulationConfig, TeamConfig, simulate};
-use proficio::{Plan, Problem, Schedule, Timing};
+use proficio::{Plan, Problem, Schedule};
 
 use crate::args::SimulateArgs;
 use crate::commands::print_json;
@@ -75,7 +75,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
         let schedule = Schedule::from_file(&problem, &round.schedule)
             .expect("the session's schedules are valid");
         let plan = Plan::new(&problem, &schedule);
-        let timing = observed_timing(&problem, &plan, round);
+        let timing = round.observed_timing(&problem, &plan);
         writeln!(
             out,
             "\n== Round {} of {} ({}{})",
@@ -155,37 +155,6 @@ pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The round's times as they happened: each job's recorded finish (waits
-/// that re-planning caused included), or, for a trace without finish times,
-/// the timing semantics on the recorded durations.
-fn observed_timing(
-    problem: &Problem,
-    plan: &Plan,
-    round: &proficio::online::simulate::SimulatedRound,
-) -> Timing {
-    let mut duration = vec![0.0; problem.jobs().len()];
-    let mut finish = vec![None; problem.jobs().len()];
-    for o in &round.observations {
-        if let Some(job) = o.job.as_deref().and_then(|j| problem.job_by_name(j)) {
-            duration[job.index()] = o.duration;
-            finish[job.index()] = o.finish;
-        }
-    }
-    if finish.iter().all(Option::is_some) {
-        let finish: Vec<f64> = finish.into_iter().flatten().collect();
-        return Timing {
-            start: finish.iter().zip(&duration).map(|(f, d)| f - d).collect(),
-            makespan: finish.iter().copied().fold(0.0, f64::max),
-            finish,
-            deadline_slack: Vec::new(),
-        };
-    }
-    let slots: Vec<f64> = (0..plan.len())
-        .map(|s| duration[plan.job(s).index()])
-        .collect();
-    plan.timing_for(&slots)
-}
-
 /// A table of the people's skills observed in a round: the times, and the
 /// expected duration of the next repetition before and after the update.
 fn estimate_moves(
@@ -207,15 +176,7 @@ fn estimate_moves(
         "estimate now",
     ]);
     // The curve at the practice that counts now (with transfer, practice elsewhere too).
-    let next = |skills: &[SkillEntry], i: usize| {
-        let s = &skills[i];
-        let curve = proficio::LearningCurve {
-            c: s.c,
-            k: s.k,
-            beta: s.beta,
-        };
-        curve.mean_after(proficio::learning::effective_practice_of(skills, i))
-    };
+    let next = proficio::learning::next_mean_of;
     let mut rows = 0;
     for (i, skill) in round.skills.iter().enumerate() {
         if !humans.contains(&skill.agent.as_str()) {

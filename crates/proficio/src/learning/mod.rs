@@ -404,3 +404,15 @@ pub fn effective_practice_of(skills: &[SkillEntry], i: usize) -> f64 {
         .sum();
     crate::model::effective_practice(f64::from(entry.practice), elsewhere as f64, transfer)
 }
+
+/// The expected duration of skill `i`'s next repetition by its entry's curve,
+/// at the practice that counts now ([`effective_practice_of`]).
+pub fn next_mean_of(skills: &[SkillEntry], i: usize) -> f64 {
+    let entry = &skills[i];
+    let curve = crate::LearningCurve {
+        c: entry.c,
+        k: entry.k,
+        beta: entry.beta,
+    };
+    curve.mean_after(effective_practice_of(skills, i))
+}

@@ -14,7 +14,8 @@ use super::team::{Team, TeamConfig, observations_of};
 use crate::error::InputError;
 use crate::format::{ObservationEntry, ObservationsFile, ProblemFile, ScheduleFile, SkillEntry};
 use crate::ids::{AgentId, JobId};
-use crate::timing::Plan;
+use crate::model::Problem;
+use crate::timing::{Plan, Timing};
 
 /// A simulated session's settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -117,6 +118,36 @@ pub struct SimulatedRound {
     pub replans: u32,
     /// The people's estimated skills after the round's update.
     pub skills: Vec<SkillEntry>,
+}
+
+impl SimulatedRound {
+    /// The round's times as they happened, on `plan` (the round's schedule on
+    /// `problem`): each job's recorded finish (waits that re-planning caused
+    /// included), or, for a round without finish times, the timing semantics
+    /// on the recorded durations.
+    pub fn observed_timing(&self, problem: &Problem, plan: &Plan) -> Timing {
+        let mut duration = vec![0.0; problem.jobs().len()];
+        let mut finish = vec![None; problem.jobs().len()];
+        for o in &self.observations {
+            if let Some(job) = o.job.as_deref().and_then(|j| problem.job_by_name(j)) {
+                duration[job.index()] = o.duration;
+                finish[job.index()] = o.finish;
+            }
+        }
+        if finish.iter().all(Option::is_some) {
+            let finish: Vec<f64> = finish.into_iter().flatten().collect();
+            return Timing {
+                start: finish.iter().zip(&duration).map(|(f, d)| f - d).collect(),
+                makespan: finish.iter().copied().fold(0.0, f64::max),
+                finish,
+                deadline_slack: Vec::new(),
+            };
+        }
+        let slots: Vec<f64> = (0..plan.len())
+            .map(|s| duration[plan.job(s).index()])
+            .collect();
+        plan.timing_for(&slots)
+    }
 }
 
 fn is_zero(n: &u32) -> bool {
