@@ -363,11 +363,21 @@ fn search(
 }
 
 /// Writes a problem for the peer and returns its path.
-fn write_problem(dir: &Path, name: &str, file: &ProblemFile) -> Result<PathBuf, LabError> {
-    let text = serde_json::to_string_pretty(file).map_err(|e| LabError::Output(e.into()))?;
+/// Writes a problem of the comparison to `DIR/problems/NAME.json` (where the
+/// peer reads it) and validates it, with the file named in the error.
+fn write_problem(
+    dir: &Path,
+    name: &str,
+    file: ProblemFile,
+) -> Result<(PathBuf, Problem), LabError> {
+    let text = serde_json::to_string_pretty(&file).map_err(|e| LabError::Output(e.into()))?;
     let path = dir.join("problems").join(format!("{name}.json"));
     std::fs::write(&path, text + "\n").map_err(LabError::Output)?;
-    Ok(path)
+    let problem = Problem::from_file(file).map_err(|error| LabError::Input {
+        file: path.display().to_string(),
+        error,
+    })?;
+    Ok((path, problem))
 }
 
 fn robust(problem: &Problem, schedule: &Schedule) -> bool {
@@ -397,11 +407,7 @@ fn deterministic(
 ) -> Result<Row, LabError> {
     let file = hri_benchmark(tasks, seed);
     let name = format!("{table}-{tasks}-{seed}");
-    let path = write_problem(&peer.out, &name, &file)?;
-    let problem = Problem::from_file(file).map_err(|error| LabError::Input {
-        file: path.display().to_string(),
-        error,
-    })?;
+    let (path, problem) = write_problem(&peer.out, &name, file)?;
     let (found, _) = search(pool, &problem, limits.0, seed)?;
     let search_meets = robust(&problem, &found);
     let answer = peer.run(&problem, &path, &name, limits.1, 0.0, seed)?;
@@ -449,11 +455,7 @@ fn noisy(
     let file = noisy_benchmark(tasks, seed);
     let z = proficio::normal::inverse_sf(file.risk);
     let name = format!("noisy-{tasks}-{seed}");
-    let path = write_problem(&peer.out, &name, &file)?;
-    let problem = Problem::from_file(file).map_err(|error| LabError::Input {
-        file: path.display().to_string(),
-        error,
-    })?;
+    let (path, problem) = write_problem(&peer.out, &name, file)?;
     let (found, search_robust) = search(pool, &problem, limit, seed)?;
     let (search_value, search_met) = judge(&problem, &found, seed);
     let answer = peer.run(&problem, &path, &name, limit, z, seed)?;

@@ -153,21 +153,17 @@ mod tests {
 
     #[test]
     fn the_tables_hold_the_tests() {
-        let mut csv = String::from("session,strategy,round,agent,task,duration\n");
-        for (s, strategy, first, last) in [
-            ("a1", "explore", 100, 70),
-            ("a2", "explore", 110, 75),
-            ("a3", "explore", 105, 80),
-            ("b1", "exploit", 100, 95),
-            ("b2", "exploit", 102, 99),
-            ("b3", "exploit", 98, 90),
-        ] {
-            let _ = writeln!(csv, "{s},{strategy},1,ann,weld,{first}");
-            let _ = writeln!(csv, "{s},{strategy},2,ann,weld,{last}");
-        }
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../examples/study-example.csv"
+        );
+        let csv = std::fs::read_to_string(path).unwrap();
         let analysis = study::analyze(&study::parse_study_csv(&csv).unwrap()).unwrap();
         let text = tables(&analysis);
-        assert!(text.contains("Dunn's tests") && text.contains("explore vs exploit"));
-        assert!(text.contains("a1") && text.contains("30.0"), "{text}");
+        assert!(text.contains("Dunn's tests") && text.contains("exploit vs explore-exploit"));
+        assert!(
+            text.contains("ee-1") && text.contains("Kruskal-Wallis"),
+            "{text}"
+        );
     }
 }
