@@ -4,7 +4,6 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use plotters::prelude::*;
 use proficio::learning::experiment::{
     InstanceResult, Model, ModelSummary, ProtocolConfig, models, run_instance, summarize,
 };
@@ -12,7 +11,7 @@ use proficio::stats::{median, wilcoxon_signed_rank};
 use rayon::prelude::*;
 use serde::Deserialize;
 
-use crate::chart::{Series, line_chart};
+use crate::chart::{BoxGroup, BoxPlot, Series, colour, line_chart_whole_x};
 use crate::report::{prepare_out, write_file};
 use crate::{LabError, Progress};
 
@@ -214,7 +213,7 @@ pub fn run(settings: &LearningExperiment, progress: &dyn Progress) -> Result<(),
     let mut plots = Vec::new();
     for class in &classes {
         let name = format!("boxplot-{}.svg", class.name);
-        write_file(&settings.out, &name, &boxplot(class)?)?;
+        write_file(&settings.out, &name, &boxplot(class))?;
         plots.push(name);
     }
     write_file(
@@ -236,66 +235,33 @@ fn plotted(model: &Model) -> bool {
     !matches!(model, Model::Kalman(a) if *a != 0.9)
 }
 
-/// Horizontal box plot of each model's total error (% of the total true duration).
-fn boxplot(class: &Class) -> Result<String, LabError> {
+/// Box plot of each model's total error (% of the total true duration), one
+/// row per model, each instance a point.
+fn boxplot(class: &Class) -> String {
     let models = models(&class.config);
-    let rows: Vec<(String, Quartiles)> = models
+    let groups = models
         .iter()
         .enumerate()
         .filter(|(_, m)| plotted(m))
-        .map(|(i, m)| {
-            let v: Vec<f64> = class.results.iter().map(|r| r.percent(i)).collect();
-            (m.label(), Quartiles::new(&v))
+        .enumerate()
+        .map(|(row, (i, m))| BoxGroup {
+            label: m.label(),
+            values: class.results.iter().map(|r| r.percent(i)).collect(),
+            colour: colour(row),
         })
         .collect();
-    let labels: Vec<String> = rows.iter().map(|r| r.0.clone()).collect();
-    let hi = rows
-        .iter()
-        .map(|r| f64::from(r.1.values()[4]))
-        .fold(0.0, f64::max)
-        * 1.05;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 80 + 50 * rows.len() as u32))
-            .into_drawing_area();
-        root.fill(&WHITE).map_err(svg_error)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "Total prediction error, {} class ({} instances)",
-                    class.name,
-                    class.results.len()
-                ),
-                ("sans-serif", 20),
-            )
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(250)
-            .build_cartesian_2d(0f32..hi.max(1.0) as f32, labels[..].into_segmented())
-            .map_err(svg_error)?;
-        chart
-            .configure_mesh()
-            .x_desc("total absolute error, % of the total true duration")
-            .y_labels(labels.len())
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(svg_error)?;
-        chart
-            .draw_series(rows.iter().enumerate().map(|(i, (label, q))| {
-                let colour = if i == 0 {
-                    RGBColor(127, 127, 127)
-                } else {
-                    RGBColor(31, 119, 180)
-                };
-                Boxplot::new_horizontal(SegmentValue::CenterOf(label), q)
-                    .width(24)
-                    .whisker_width(0.6)
-                    .style(colour)
-            }))
-            .map_err(svg_error)?;
-        root.present().map_err(svg_error)?;
-    }
-    Ok(svg)
+    let plot = BoxPlot {
+        title: format!(
+            "Total prediction error, {} class ({} instances)",
+            class.name,
+            class.results.len()
+        ),
+        value_label: "total absolute error, % of the total true duration".into(),
+        groups,
+        zero_line: false,
+        width: 900.0,
+    };
+    plot.svg()
 }
 
 /// Mean absolute error at each repetition, per model.
@@ -320,7 +286,7 @@ fn by_repetition(class: &Class) -> Result<String, LabError> {
                 .collect(),
         })
         .collect();
-    line_chart(
+    line_chart_whole_x(
         &format!(
             "Mean absolute prediction error by repetition ({} class)",
             class.name
@@ -328,7 +294,6 @@ fn by_repetition(class: &Class) -> Result<String, LabError> {
         "repetitions completed before the predicted one",
         "seconds",
         &series,
-        false,
     )
     .map_err(svg_error)
 }

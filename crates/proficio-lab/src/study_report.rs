@@ -7,14 +7,11 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use plotters::prelude::*;
 use proficio::stats::{KruskalWallis, ShapiroWilk};
 use proficio::study::{self, MakespanSource, Outcome, StrategyPair, StudyAnalysis};
 
-use proficio::stats::percentile;
-
 use crate::LabError;
-use crate::chart::{Series, line_chart_whole_x};
+use crate::chart::{BoxGroup, BoxPlot, Series, colour, line_chart_whole_x};
 use crate::report::{prepare_out, write_file};
 
 /// The file name of the makespan-by-round line plot.
@@ -104,131 +101,45 @@ pub fn makespan_plot(analysis: &StudyAnalysis) -> Result<Option<String>, LabErro
     .map_err(svg_error)
 }
 
-const COLOURS: [RGBColor; 4] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-];
-
-/// Box plots of the improvement per strategy, with each session as a point:
-/// the box from the lower to the upper quartile (linear interpolation, R's
-/// default), the median, and Tukey's whiskers to the most extreme sessions
-/// within 1.5 interquartile ranges of the box.
+/// Box plots of the improvement per strategy, with each session as a point
+/// and a line at zero (right of it a session got faster); quartiles and
+/// whiskers as [`BoxStats`](crate::chart::BoxStats) computes them. Each strategy keeps its colour of
+/// the makespan plot.
 pub fn improvement_plot(analysis: &StudyAnalysis) -> Result<Option<String>, LabError> {
-    let groups: Vec<(String, Vec<f64>)> = analysis
+    let groups: Vec<BoxGroup> = analysis
         .strategies
         .iter()
-        .map(|s| {
-            let values: Vec<f64> = analysis
+        .enumerate()
+        .map(|(i, s)| BoxGroup {
+            label: s.strategy.clone(),
+            values: analysis
                 .sessions
                 .iter()
                 .filter(|x| x.strategy == s.strategy)
                 .filter_map(|x| x.improvement)
-                .collect();
-            (s.strategy.clone(), values)
+                .collect(),
+            colour: colour(i),
         })
-        .filter(|(_, v)| !v.is_empty())
+        .filter(|g| !g.values.is_empty())
         .collect();
     if groups.is_empty() {
         return Ok(None);
     }
-    let all = groups.iter().flat_map(|g| g.1.iter().copied());
+    let all = groups.iter().flat_map(|g| g.values.iter().copied());
     let (lo, hi) = all.fold((0.0f64, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
     if !(hi - lo).is_finite() {
-        // The library bounds makespans; never hand plotters an infinite range.
+        // The library bounds makespans; a session without a finite
+        // improvement leaves the plot out, as the report says nothing of it.
         return Ok(None);
     }
-    let pad = 0.08 * (hi - lo).max(1.0);
-    let k = groups.len();
-    let labels: Vec<String> = groups.iter().map(|g| g.0.clone()).collect();
-    let mut svg = String::new();
-    {
-        let width = (240 + 160 * k as u32).max(560);
-        let root = SVGBackend::with_string(&mut svg, (width, 520)).into_drawing_area();
-        root.fill(&WHITE).map_err(svg_error)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "Makespan improvement, first round minus last",
-                ("sans-serif", 20),
-            )
-            .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(72)
-            .build_cartesian_2d(-0.5..k as f64 - 0.5, (lo - pad)..(hi + pad))
-            .map_err(svg_error)?;
-        chart
-            .configure_mesh()
-            .x_desc("strategy")
-            .y_desc("seconds faster in the last round")
-            // At most k ticks on a range of length k: they fall on the integers.
-            .x_labels(k)
-            .x_label_formatter(&|x| {
-                let i = x.round();
-                if (x - i).abs() < 1e-9 && i >= 0.0 && (i as usize) < labels.len() {
-                    labels[i as usize].clone()
-                } else {
-                    String::new()
-                }
-            })
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(svg_error)?;
-        // The zero line: above it a session got faster.
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(-0.5, 0.0), (k as f64 - 0.5, 0.0)],
-                BLACK.mix(0.3),
-            )))
-            .map_err(svg_error)?;
-        for (i, (_, values)) in groups.iter().enumerate() {
-            let colour = COLOURS[i % COLOURS.len()];
-            let x = i as f64;
-            let (q1, median, q3) = (
-                percentile(values, 0.25),
-                percentile(values, 0.5),
-                percentile(values, 0.75),
-            );
-            let fence = 1.5 * (q3 - q1);
-            let low = values
-                .iter()
-                .copied()
-                .filter(|&v| v >= q1 - fence)
-                .fold(q1, f64::min);
-            let high = values
-                .iter()
-                .copied()
-                .filter(|&v| v <= q3 + fence)
-                .fold(q3, f64::max);
-            let (half, cap) = (0.18, 0.08);
-            let style = colour.stroke_width(2);
-            let lines = [
-                vec![(x - half, median), (x + half, median)],
-                vec![(x, q3), (x, high)],
-                vec![(x, q1), (x, low)],
-                vec![(x - cap, high), (x + cap, high)],
-                vec![(x - cap, low), (x + cap, low)],
-            ];
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(x - half, q1), (x + half, q3)],
-                    colour.stroke_width(2),
-                )))
-                .map_err(svg_error)?;
-            chart
-                .draw_series(lines.into_iter().map(|l| PathElement::new(l, style)))
-                .map_err(svg_error)?;
-            chart
-                .draw_series(
-                    values
-                        .iter()
-                        .map(|&v| Circle::new((x, v), 3, colour.mix(0.8).filled())),
-                )
-                .map_err(svg_error)?;
-        }
-        root.present().map_err(svg_error)?;
-    }
-    Ok(Some(svg))
+    let plot = BoxPlot {
+        title: "Makespan improvement, first round minus last".into(),
+        value_label: "seconds faster in the last round".into(),
+        groups,
+        zero_line: true,
+        width: 760.0,
+    };
+    Ok(Some(plot.svg()))
 }
 
 /// A p-value for reading: 4 decimals, or 3 significant digits below 0.001.
