@@ -4,8 +4,16 @@
 //! makespan by round, each person's learning curves and the questionnaire.
 //! Everything user-supplied goes through [`escape`].
 
-pub mod plot;
 pub mod summary;
+
+/// The charts, drawn by the lab's chart module (the console's own line
+/// charts moved there); kept under their old path.
+pub use proficio_lab::chart as plot;
+/// Escapes text for HTML content and quoted attribute values: the chart
+/// module's, so that pages and charts escape alike.
+pub use proficio_lab::chart::escape;
+/// The colour of a label on a bar (black or white), as the Gantt chart picks it.
+pub use proficio_lab::chart::label_ink;
 
 use std::fmt::Write as _;
 
@@ -19,6 +27,7 @@ use proficio::format::{FORMAT_VERSION, ObservationEntry, ObservationsFile};
 use proficio::online::session::match_times;
 use proficio::online::{Session, Strategy};
 use proficio::{InputError, Plan};
+use proficio_lab::chart::{Bar, Gantt, Lane};
 
 use crate::api::{self, CreateRequest, SessionSummary, form_authorized, session_id};
 use crate::store::StoredSession;
@@ -38,31 +47,6 @@ pub fn routes() -> Router<AppState> {
         .route("/sessions/{id}/survey", post(summary::survey_form_post))
 }
 
-/// The colour of a label on a bar of `colour` (`#rrggbb`): black on light
-/// bars, white on dark ones, by the WCAG relative luminance (white text on
-/// the palette's yellow is unreadable).
-pub fn label_ink(colour: &str) -> &'static str {
-    let channel = |i: usize| {
-        let c =
-            f64::from(u8::from_str_radix(colour.get(i..i + 2).unwrap_or("00"), 16).unwrap_or(0))
-                / 255.0;
-        if c <= 0.04045 {
-            c / 12.92
-        } else {
-            ((c + 0.055) / 1.055).powf(2.4)
-        }
-    };
-    let luminance = 0.2126 * channel(1) + 0.7152 * channel(3) + 0.0722 * channel(5);
-    // White's contrast is 1.05 / (L + 0.05). White is kept wherever it
-    // reaches 3:1, WCAG's minimum for large text and graphics, because on
-    // mid-tone bars it reads better than black at equal contrast.
-    if 1.05 / (luminance + 0.05) >= 3.0 {
-        "#fff"
-    } else {
-        "#000"
-    }
-}
-
 /// A field's message without the library's place: beside the field the
 /// place is the field itself, and `observations[6].duration` means nothing
 /// to an operator.
@@ -71,22 +55,6 @@ fn field_message(message: &str) -> &str {
         Some((place, rest)) if place.starts_with("observations[") => rest,
         _ => message,
     }
-}
-
-/// Escapes text for HTML content and quoted attribute values.
-pub fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            _ => out.push(c),
-        }
-    }
-    out
 }
 
 const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:1.5rem;max-width:70rem}\
@@ -322,77 +290,44 @@ fn form_jobs(session: &Session) -> Vec<FormJob> {
 }
 
 /// The schedule of the session's current round as an SVG Gantt chart: one
-/// lane per agent, each job at its expected start and finish.
+/// lane per agent, each job at its expected start and finish (from
+/// [`Plan::expected_timing`]), coloured by task.
 pub fn gantt_svg(session: &Session) -> String {
     let problem = session.problem();
     let Some(schedule) = session.schedule_of(session.round()) else {
         return String::new();
     };
     let timing = Plan::new(problem, &schedule).expected_timing();
-    let (left, lane, width) = (120.0, 44.0, 900.0);
-    let agents = problem.agents().len();
-    let height = 30.0 + lane * agents as f64 + 30.0;
-    let span = timing.makespan.max(1.0);
-    let x = |t: f64| left + (width - left - 20.0) * t / span;
-    let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {width} {height}\" \
-         role=\"img\" aria-label=\"schedule of round {}\" font-family=\"sans-serif\" font-size=\"13\">",
-        session.round()
-    );
-    let palette = [
-        "#4e79a7", "#f28e2b", "#59a14f", "#e15759", "#76b7b2", "#edc948", "#b07aa1",
-    ];
-    for (a, list) in schedule.lists().iter().enumerate() {
-        let y = 20.0 + lane * a as f64;
-        let _ = write!(
-            svg,
-            "<text x=\"4\" y=\"{:.1}\">{}</text>",
-            y + lane / 2.0 + 4.0,
-            escape(&problem.agents()[a].name)
-        );
-        for &j in list {
-            let (s, f) = (timing.start[j.index()], timing.finish[j.index()]);
-            let job = problem.job(j);
-            let colour = palette[job.task.index() % palette.len()];
-            let ink = label_ink(colour);
-            let w = (x(f) - x(s)).max(1.0);
-            let name = escape(&job.name);
-            // A label that does not fit its bar is left to the bar's tooltip.
-            let label = if w >= 6.5 * job.name.chars().count() as f64 + 6.0 {
-                format!(
-                    "<text x=\"{:.1}\" y=\"{:.1}\" fill=\"{ink}\" font-size=\"11\">{name}</text>",
-                    x(s) + 3.0,
-                    y + lane / 2.0 + 4.0
-                )
-            } else {
-                String::new()
-            };
-            let _ = write!(
-                svg,
-                "<g><title>{name}: {s:.0} s to {f:.0} s</title>\
-                 <rect x=\"{x0:.1}\" y=\"{y0:.1}\" width=\"{w:.1}\" height=\"{h:.1}\" fill=\"{colour}\" stroke=\"#fff\"/>{label}</g>",
-                x0 = x(s),
-                y0 = y + 4.0,
-                h = lane - 8.0,
-            );
-        }
+    let lanes = schedule
+        .lists()
+        .iter()
+        .enumerate()
+        .map(|(a, list)| Lane {
+            name: problem.agents()[a].name.clone(),
+            bars: list
+                .iter()
+                .map(|&j| {
+                    let (start, finish) = (timing.start[j.index()], timing.finish[j.index()]);
+                    let job = problem.job(j);
+                    Bar {
+                        start,
+                        finish,
+                        label: job.name.clone(),
+                        colour: plot::colour(job.task.index()),
+                        tooltip: format!("{}: {start:.0} s to {finish:.0} s", job.name),
+                    }
+                })
+                .collect(),
+        })
+        .collect();
+    Gantt {
+        title: format!("schedule of round {}", session.round()),
+        lanes,
+        horizon: timing.makespan.max(1.0),
+        unit: "s".into(),
+        width: 900.0,
     }
-    let axis = 20.0 + lane * agents as f64 + 16.0;
-    let step = [10.0, 30.0, 60.0, 120.0, 300.0, 600.0, 1800.0, 3600.0]
-        .into_iter()
-        .find(|&s| span / s <= 10.0)
-        .unwrap_or(7200.0);
-    let mut t = 0.0;
-    while t <= span {
-        let _ = write!(
-            svg,
-            "<text x=\"{:.1}\" y=\"{axis:.1}\" text-anchor=\"middle\" fill=\"#555\">{t:.0} s</text>",
-            x(t)
-        );
-        t += step;
-    }
-    svg.push_str("</svg>");
-    svg
+    .svg()
 }
 
 fn session_html(
@@ -691,15 +626,6 @@ async fn record_form(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn labels_contrast_with_their_bars() {
-        assert_eq!(label_ink("#edc948"), "#000");
-        assert_eq!(label_ink("#f28e2b"), "#000");
-        assert_eq!(label_ink("#4e79a7"), "#fff");
-        assert_eq!(label_ink("#ffffff"), "#000");
-        assert_eq!(label_ink("#000000"), "#fff");
-    }
 
     #[test]
     fn a_fields_message_loses_only_the_librarys_place() {

@@ -18,8 +18,9 @@ use proficio::online::Session;
 use proficio::online::session::SkillProgress;
 use proficio::survey::{ANSWER_RANGE, ITEM_COUNT, ITEMS};
 
-use super::plot::{BLUE, Chart, ORANGE};
-use super::{error_page, escape, load_by_path, plot::Mark, styled_page, token_field};
+use proficio_lab::chart::{BLUE, Chart, Mark, ORANGE};
+
+use super::{error_page, escape, load_by_path, styled_page, token_field};
 use crate::api::{self, SessionSummary, SurveyRequest, SurveyView, form_authorized, session_id};
 use crate::store::StoredSession;
 use crate::{ApiError, AppState, blocking};
@@ -84,6 +85,7 @@ pub fn makespan_svg(session: &Session) -> String {
         x_range: (0.5, f64::from(session.rounds()) + 0.5),
         y_range: (0.0, (top * 1.1).max(1.0)),
         whole_x: true,
+        log_y: false,
         marks: vec![
             Mark::Line {
                 points: expected.clone(),
@@ -160,6 +162,7 @@ pub fn curve_svg(progress: &SkillProgress) -> String {
         x_range: (0.5, f64::from(last) + 0.5),
         y_range: (0.0, (top * 1.08).max(1.0)),
         whole_x: true,
+        log_y: false,
         marks: vec![
             Mark::Band {
                 points: band,
