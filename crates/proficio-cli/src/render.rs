@@ -1,7 +1,9 @@
-//! Text rendering: tables and the terminal Gantt chart.
+//! Text rendering: tables and the terminal Gantt chart (its ticks by the
+//! charts' tick rule, `proficio_lab::chart::round_step`).
 
 use comfy_table::{Cell, CellAlignment, ContentArrangement, Table, presets};
 use proficio::{AgentId, Deadline, Problem, Schedule, Timing};
+use proficio_lab::chart::round_step;
 
 /// One bar of a Gantt row: a job from `start` to `finish`.
 #[derive(Clone, Debug, PartialEq)]
@@ -34,25 +36,6 @@ pub fn deadline_text(problem: &Problem, deadline: &Deadline) -> String {
     problem.describe_deadline(deadline)
 }
 
-/// A round step for axis ticks: 1, 2 or 5 times a power of ten, near `raw`.
-fn nice_step(raw: f64) -> f64 {
-    if !(raw.is_finite() && raw > 0.0) {
-        return 1.0;
-    }
-    let power = 10f64.powf(raw.log10().floor());
-    let fraction = raw / power;
-    let nice = if fraction <= 1.0 {
-        1.0
-    } else if fraction <= 2.0 {
-        2.0
-    } else if fraction <= 5.0 {
-        5.0
-    } else {
-        10.0
-    };
-    nice * power
-}
-
 /// Renders a Gantt chart: one row per agent, bars scaled so that `horizon`
 /// spans `width` columns, with a time axis above.
 ///
@@ -69,7 +52,8 @@ pub fn gantt(rows: &[(String, Vec<Bar>)], horizon: f64, width: usize) -> String 
     let scale = width as f64 / horizon;
     let column = |t: f64| ((t * scale).round().max(0.0) as usize).min(width);
 
-    let step = nice_step(horizon / (width as f64 / 12.0));
+    // A tick about every 12 columns, by the charts' one tick rule.
+    let step = round_step(horizon / (width as f64 / 12.0));
     let mut axis_labels = vec![' '; width + 12];
     let mut axis_marks = vec!['-'; width];
     let mut t = 0.0;
@@ -204,9 +188,6 @@ mod tests {
 
     #[test]
     fn axis_ticks_are_round_numbers() {
-        assert_eq!(nice_step(37.0), 50.0);
-        assert_eq!(nice_step(0.013), 0.02);
-        assert_eq!(nice_step(100.0), 100.0);
         let chart = gantt(&[], 1000.0, 60);
         assert!(chart.lines().next().unwrap().trim_start().starts_with("0"));
         assert!(chart.contains("200"));
