@@ -5,20 +5,21 @@
 //! (and its schedule) and changes one thing, so that the message under test is
 //! the only thing wrong with the file.
 
+mod common;
+
 use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::PathBuf;
+use std::process::{Output, Stdio};
 
 use serde_json::{Value, json};
 use tempfile::TempDir;
 
+use common::{
+    LEGO_PATH, LEGO_SCHEDULE_PATH, assert_status, describe, proficio, run_in, stderr, stdout,
+};
+
 const LEGO: &str = include_str!("../../../examples/lego-cell.json");
 const LEGO_SCHEDULE: &str = include_str!("../../../examples/lego-cell.schedule.json");
-const LEGO_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/lego-cell.json");
-const LEGO_SCHEDULE_PATH: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../examples/lego-cell.schedule.json"
-);
 
 /// Name of the file that the `rejects*` helpers write; every message must contain it.
 const BAD_PROBLEM: &str = "bad-problem.json";
@@ -26,23 +27,6 @@ const BAD_SCHEDULE: &str = "bad-schedule.json";
 const BAD_OBSERVATIONS: &str = "bad-observations.json";
 
 // ---------------------------------------------------------------- helpers
-
-fn proficio() -> Command {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_proficio"));
-    // Keep messages free of backtraces, whatever the caller's environment.
-    command.env_remove("RUST_BACKTRACE");
-    command
-}
-
-/// Runs `proficio ARGS` in `dir` with empty standard input.
-fn run_in(dir: &Path, args: &[&str]) -> Output {
-    proficio()
-        .current_dir(dir)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the binary runs")
-}
 
 /// Runs `proficio ARGS` with `input` on standard input.
 fn run_with_stdin(args: &[&str], input: &[u8]) -> Output {
@@ -64,48 +48,27 @@ fn run_with_stdin(args: &[&str], input: &[u8]) -> Output {
     output
 }
 
-fn stdout(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
-
-fn stderr(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stderr).into_owned()
-}
-
-/// Describes an output for assertion messages.
-fn describe(output: &Output) -> String {
-    format!(
-        "status: {:?}\n--- stdout ---\n{}\n--- stderr ---\n{}",
-        output.status.code(),
-        stdout(output),
-        stderr(output)
-    )
-}
-
-fn assert_status(output: &Output, code: i32) {
-    assert_eq!(
-        output.status.code(),
-        Some(code),
-        "expected exit status {code}\n{}",
-        describe(output)
-    );
-}
-
-/// Asserts exit status 2, no panic, and that stderr names `file` and contains every fragment.
-fn assert_invalid(output: &Output, file: &str, fragments: &[&str]) {
+/// Asserts exit status 2, no panic, and that stderr names `file` and contains
+/// every fragment; failures name `case`.
+fn assert_invalid(case: &str, output: &Output, file: &str, fragments: &[&str]) {
     let err = stderr(output);
     assert!(
         !err.contains("panicked"),
-        "the binary panicked\n{}",
+        "{case}: the binary panicked\n{}",
         describe(output)
     );
-    assert_status(output, 2);
+    assert_eq!(
+        output.status.code(),
+        Some(2),
+        "{case}: expected exit status 2\n{}",
+        describe(output)
+    );
     let mut expected = vec![file];
     expected.extend_from_slice(fragments);
     let missing: Vec<&&str> = expected.iter().filter(|f| !err.contains(**f)).collect();
     assert!(
         missing.is_empty(),
-        "stderr lacks {missing:?}\nexpected fragments: {expected:?}\nactual stderr:\n{err}"
+        "{case}: stderr lacks {missing:?}\nexpected fragments: {expected:?}\nactual stderr:\n{err}"
     );
 }
 
@@ -137,51 +100,63 @@ fn write(dir: &TempDir, name: &str, text: &str) -> PathBuf {
     path
 }
 
+/// A bad-input case: its name (failures name it), the text of the file, and
+/// the fragments that the message must contain.
+type Case = (&'static str, String, &'static [&'static str]);
+
 /// `proficio validate bad-problem.json` exits 2 and names the file and every fragment.
-fn rejects(problem_text: &str, expected_fragments: &[&str]) {
+fn rejects(case: &str, problem_text: &str, expected_fragments: &[&str]) {
     let dir = TempDir::new().expect("a temporary directory");
     write(&dir, BAD_PROBLEM, problem_text);
     let output = run_in(dir.path(), &["validate", BAD_PROBLEM]);
-    assert_invalid(&output, BAD_PROBLEM, expected_fragments);
+    assert_invalid(case, &output, BAD_PROBLEM, expected_fragments);
+}
+
+/// [`rejects`] for every case.
+fn rejects_each(cases: &[Case]) {
+    for (case, problem_text, fragments) in cases {
+        rejects(case, problem_text, fragments);
+    }
 }
 
 /// Both `validate PROBLEM SCHEDULE` and `evaluate PROBLEM SCHEDULE --method mean`
 /// reject the schedule with exit 2, naming the schedule file and every fragment.
-fn schedule_rejected_for(problem_text: &str, schedule_text: &str, expected_fragments: &[&str]) {
+fn schedule_rejected_for(
+    case: &str,
+    problem_text: &str,
+    schedule_text: &str,
+    expected_fragments: &[&str],
+) {
     let dir = TempDir::new().expect("a temporary directory");
     write(&dir, "problem.json", problem_text);
     write(&dir, BAD_SCHEDULE, schedule_text);
     let validate = run_in(dir.path(), &["validate", "problem.json", BAD_SCHEDULE]);
-    assert_invalid(&validate, BAD_SCHEDULE, expected_fragments);
+    assert_invalid(case, &validate, BAD_SCHEDULE, expected_fragments);
     assert!(
         stdout(&validate).contains("problem.json: valid problem"),
-        "the problem itself is valid\n{}",
+        "{case}: the problem itself is valid\n{}",
         describe(&validate)
     );
     let evaluate = run_in(
         dir.path(),
         &["evaluate", "problem.json", BAD_SCHEDULE, "--method", "mean"],
     );
-    assert_invalid(&evaluate, BAD_SCHEDULE, expected_fragments);
+    assert_invalid(case, &evaluate, BAD_SCHEDULE, expected_fragments);
     assert!(
         evaluate.stdout.is_empty(),
-        "no evaluation for an invalid schedule\n{}",
+        "{case}: no evaluation for an invalid schedule\n{}",
         describe(&evaluate)
     );
 }
 
-fn schedule_rejected(schedule_text: &str, expected_fragments: &[&str]) {
-    schedule_rejected_for(LEGO, schedule_text, expected_fragments);
-}
-
 /// `proficio validate lego.json bad-observations.json` exits 2 and names the file and fragments.
-fn observations_rejected(observations: Value, expected_fragments: &[&str]) {
+fn observations_rejected(case: &str, observations: &Value, expected_fragments: &[&str]) {
     let dir = TempDir::new().expect("a temporary directory");
     write(&dir, "problem.json", LEGO);
     let text = json!({"version": 1, "observations": observations}).to_string();
     write(&dir, BAD_OBSERVATIONS, &text);
     let output = run_in(dir.path(), &["validate", "problem.json", BAD_OBSERVATIONS]);
-    assert_invalid(&output, BAD_OBSERVATIONS, expected_fragments);
+    assert_invalid(case, &output, BAD_OBSERVATIONS, expected_fragments);
 }
 
 fn parse_json(output: &Output) -> Value {
@@ -233,100 +208,92 @@ fn the_examples_are_valid() {
 // ---------------------------------------------------------------- problems: JSON syntax
 
 #[test]
-fn malformed_json() {
-    rejects(
-        "{\"version\": 1,, \"agents\": []}",
-        &["line 1, column", "invalid JSON"],
-    );
-}
-
-#[test]
-fn truncated_json() {
+fn problems_that_are_not_json_objects() {
     let half = &LEGO[..LEGO.len() / 2];
-    rejects(half, &["invalid JSON", "EOF"]);
-}
-
-#[test]
-fn empty_file() {
-    rejects("", &["empty"]);
-}
-
-#[test]
-fn whitespace_only_file() {
-    rejects(" \n\t\r\n  ", &["empty"]);
-}
-
-#[test]
-fn top_level_not_an_object() {
-    rejects("[1, 2, 3]", &["top level", "expected a JSON object"]);
+    rejects_each(&[
+        (
+            "malformed_json",
+            "{\"version\": 1,, \"agents\": []}".to_string(),
+            &["line 1, column", "invalid JSON"],
+        ),
+        ("truncated_json", half.to_string(), &["invalid JSON", "EOF"]),
+        ("empty_file", String::new(), &["empty"]),
+        (
+            "whitespace_only_file",
+            " \n\t\r\n  ".to_string(),
+            &["empty"],
+        ),
+        (
+            "top_level_not_an_object",
+            "[1, 2, 3]".to_string(),
+            &["top level", "expected a JSON object"],
+        ),
+    ]);
 }
 
 // ---------------------------------------------------------------- problems: version and fields
 
 #[test]
-fn version_two() {
-    rejects(
-        &lego_with(|p| p["version"] = json!(2)),
-        &["version", "unsupported format version 2"],
-    );
-}
-
-#[test]
-fn version_as_a_string() {
-    rejects(
-        &lego_with(|p| p["version"] = json!("1")),
-        &["version", "unsupported format version \"1\""],
-    );
-}
-
-#[test]
-fn missing_version() {
-    rejects(
-        &lego_with(|p| {
-            p.as_object_mut().unwrap().remove("version");
-        }),
-        &["missing field `version`"],
-    );
-}
-
-#[test]
-fn unknown_top_level_field() {
-    rejects(
-        &lego_with(|p| p["colour"] = json!("red")),
-        &["colour", "unknown field `colour`"],
-    );
-}
-
-#[test]
-fn unknown_field_in_a_job() {
-    rejects(
-        &lego_with(|p| p["jobs"][3]["colour"] = json!("red")),
-        &["jobs[3]", "unknown field `colour`"],
-    );
-}
-
-#[test]
-fn unknown_field_in_an_agent() {
-    rejects(
-        &lego_with(|p| p["agents"][1]["age"] = json!(40)),
-        &["agents[1]", "unknown field `age`"],
-    );
-}
-
-#[test]
-fn unknown_field_in_a_precedence() {
-    rejects(
-        &lego_with(|p| p["precedence"][2]["lag"] = json!(3)),
-        &["precedence[2]", "unknown field `lag`"],
-    );
-}
-
-#[test]
-fn unknown_field_in_a_deadline() {
-    rejects(
-        &lego_with(|p| p["deadlines"][0]["soft"] = json!(true)),
-        &["deadlines[0]", "unknown field `soft`"],
-    );
+fn problems_with_a_bad_version_or_field() {
+    rejects_each(&[
+        (
+            "version_two",
+            lego_with(|p| p["version"] = json!(2)),
+            &["version", "unsupported format version 2"],
+        ),
+        (
+            "version_as_a_string",
+            lego_with(|p| p["version"] = json!("1")),
+            &["version", "unsupported format version \"1\""],
+        ),
+        (
+            "missing_version",
+            lego_with(|p| {
+                p.as_object_mut().unwrap().remove("version");
+            }),
+            &["missing field `version`"],
+        ),
+        (
+            "unknown_top_level_field",
+            lego_with(|p| p["colour"] = json!("red")),
+            &["colour", "unknown field `colour`"],
+        ),
+        (
+            "unknown_field_in_a_job",
+            lego_with(|p| p["jobs"][3]["colour"] = json!("red")),
+            &["jobs[3]", "unknown field `colour`"],
+        ),
+        (
+            "unknown_field_in_an_agent",
+            lego_with(|p| p["agents"][1]["age"] = json!(40)),
+            &["agents[1]", "unknown field `age`"],
+        ),
+        (
+            "unknown_field_in_a_precedence",
+            lego_with(|p| p["precedence"][2]["lag"] = json!(3)),
+            &["precedence[2]", "unknown field `lag`"],
+        ),
+        (
+            "unknown_field_in_a_deadline",
+            lego_with(|p| p["deadlines"][0]["soft"] = json!(true)),
+            &["deadlines[0]", "unknown field `soft`"],
+        ),
+        (
+            "wrong_type_string_for_a_number",
+            lego_with(|p| p["skills"][0]["c"] = json!("fast")),
+            &["skills[0].c", "invalid type: string \"fast\""],
+        ),
+        (
+            "wrong_type_number_for_an_id",
+            lego_with(|p| p["jobs"][4]["id"] = json!(7)),
+            &["jobs[4].id", "invalid type: integer `7`"],
+        ),
+        (
+            "wrong_agent_kind",
+            lego_with(|p| p["agents"][2]["kind"] = json!("cyborg")),
+            &["agents[2].kind", "unknown variant `cyborg`"],
+        ),
+    ]);
 }
 
 #[test]
@@ -341,391 +308,217 @@ fn an_extra_field_in_a_skill_is_allowed() {
     assert_status(&run_in(dir.path(), &["validate", "p.json"]), 0);
 }
 
-#[test]
-fn wrong_type_string_for_a_number() {
-    rejects(
-        &lego_with(|p| p["skills"][0]["c"] = json!("fast")),
-        &["skills[0].c", "invalid type: string \"fast\""],
-    );
-}
-
-#[test]
-fn wrong_type_number_for_an_id() {
-    rejects(
-        &lego_with(|p| p["jobs"][4]["id"] = json!(7)),
-        &["jobs[4].id", "invalid type: integer `7`"],
-    );
-}
-
-#[test]
-fn wrong_agent_kind() {
-    rejects(
-        &lego_with(|p| p["agents"][2]["kind"] = json!("cyborg")),
-        &["agents[2].kind", "unknown variant `cyborg`"],
-    );
-}
-
 // ---------------------------------------------------------------- problems: ids and references
 
 #[test]
-fn duplicate_agent_id() {
-    rejects(
-        &lego_with(|p| p["agents"][1]["id"] = json!("alex")),
-        &["agents[1].id", "duplicate agent id `alex`", "agents[0]"],
-    );
-}
-
-#[test]
-fn duplicate_job_id() {
-    rejects(
-        &lego_with(|p| p["jobs"][2]["id"] = json!("fetch-car#1")),
-        &["jobs[2].id", "duplicate job id `fetch-car#1`", "jobs[0]"],
-    );
-}
-
-#[test]
-fn empty_job_id() {
-    rejects(
-        &lego_with(|p| p["jobs"][5]["id"] = json!("")),
-        &["jobs[5].id", "non-empty"],
-    );
-}
-
-#[test]
-fn duplicate_skill() {
-    rejects(
-        &lego_with(|p| {
-            let skills = p["skills"].as_array_mut().unwrap();
-            let mut copy = skills[1].clone();
-            copy["c"] = json!(70.0);
-            skills.push(copy);
-        }),
-        &[
-            "skills[18]",
-            "duplicate skill",
-            "alex",
-            "build-boat",
-            "skills[1]",
-        ],
-    );
-}
-
-#[test]
-fn skill_for_an_unknown_agent() {
-    rejects(
-        &lego_with(|p| p["skills"][7]["agent"] = json!("bob")),
-        &["skills[7].agent", "unknown agent `bob`"],
-    );
-}
-
-#[test]
-fn precedence_with_an_unknown_job() {
-    rejects(
-        &lego_with(|p| p["precedence"][2]["before"] = json!("fetch-ufo#1")),
-        &["precedence[2].before", "unknown job `fetch-ufo#1`"],
-    );
-}
-
-#[test]
-fn deadline_with_an_unknown_job() {
-    rejects(
-        &lego_with(|p| p["deadlines"][0]["job"] = json!("build-ufo#1")),
-        &["deadlines[0].job", "unknown job `build-ufo#1`"],
-    );
-}
-
-#[test]
-fn relative_deadline_with_an_unknown_job() {
-    rejects(
-        &lego_with(|p| {
-            p["deadlines"]
-                .as_array_mut()
-                .unwrap()
-                .push(json!({"from": "fetch-car#1", "to": "build-ufo#1", "within": 100.0}));
-        }),
-        &["deadlines[1].to", "unknown job `build-ufo#1`"],
-    );
-}
-
-#[test]
-fn job_whose_task_no_agent_can_do() {
-    rejects(
-        &lego_with(|p| p["jobs"][3]["task"] = json!("paint-boat")),
-        &[
-            "jobs[3].task",
-            "no agent is skilled for task `paint-boat`",
-            "build-boat#1",
-        ],
-    );
+fn problems_with_a_bad_id_or_reference() {
+    rejects_each(&[
+        (
+            "duplicate_agent_id",
+            lego_with(|p| p["agents"][1]["id"] = json!("alex")),
+            &["agents[1].id", "duplicate agent id `alex`", "agents[0]"],
+        ),
+        (
+            "duplicate_job_id",
+            lego_with(|p| p["jobs"][2]["id"] = json!("fetch-car#1")),
+            &["jobs[2].id", "duplicate job id `fetch-car#1`", "jobs[0]"],
+        ),
+        (
+            "empty_job_id",
+            lego_with(|p| p["jobs"][5]["id"] = json!("")),
+            &["jobs[5].id", "non-empty"],
+        ),
+        (
+            "duplicate_skill",
+            lego_with(|p| {
+                let skills = p["skills"].as_array_mut().unwrap();
+                let mut copy = skills[1].clone();
+                copy["c"] = json!(70.0);
+                skills.push(copy);
+            }),
+            &[
+                "skills[18]",
+                "duplicate skill",
+                "alex",
+                "build-boat",
+                "skills[1]",
+            ],
+        ),
+        (
+            "skill_for_an_unknown_agent",
+            lego_with(|p| p["skills"][7]["agent"] = json!("bob")),
+            &["skills[7].agent", "unknown agent `bob`"],
+        ),
+        (
+            "precedence_with_an_unknown_job",
+            lego_with(|p| p["precedence"][2]["before"] = json!("fetch-ufo#1")),
+            &["precedence[2].before", "unknown job `fetch-ufo#1`"],
+        ),
+        (
+            "deadline_with_an_unknown_job",
+            lego_with(|p| p["deadlines"][0]["job"] = json!("build-ufo#1")),
+            &["deadlines[0].job", "unknown job `build-ufo#1`"],
+        ),
+        (
+            "relative_deadline_with_an_unknown_job",
+            lego_with(|p| {
+                p["deadlines"]
+                    .as_array_mut()
+                    .unwrap()
+                    .push(json!({"from": "fetch-car#1", "to": "build-ufo#1", "within": 100.0}));
+            }),
+            &["deadlines[1].to", "unknown job `build-ufo#1`"],
+        ),
+        (
+            "job_whose_task_no_agent_can_do",
+            lego_with(|p| p["jobs"][3]["task"] = json!("paint-boat")),
+            &[
+                "jobs[3].task",
+                "no agent is skilled for task `paint-boat`",
+                "build-boat#1",
+            ],
+        ),
+    ]);
 }
 
 // ---------------------------------------------------------------- problems: numbers
 
 #[test]
-fn negative_c() {
-    rejects(
-        &lego_with(|p| p["skills"][2]["c"] = json!(-1.0)),
-        &["skills[2].c", "-1 is out of range"],
-    );
-}
-
-#[test]
-fn negative_sd() {
-    rejects(
-        &lego_with(|p| p["skills"][4]["sd"] = json!(-0.5)),
-        &["skills[4].sd", "-0.5 is out of range"],
-    );
-}
-
-#[test]
-fn negative_wait() {
-    rejects(
-        &lego_with(|p| p["precedence"][1]["wait"] = json!(-3.0)),
-        &["precedence[1].wait", "-3 is out of range"],
-    );
-}
-
-#[test]
-fn negative_min() {
-    rejects(
-        &lego_with(|p| p["jobs"][1]["min"] = json!(-20.0)),
-        &["jobs[1].min", "-20 is out of range"],
-    );
-}
-
-#[test]
-fn negative_deadline() {
-    rejects(
-        &lego_with(|p| p["deadlines"][0]["by"] = json!(-1.0)),
-        &["deadlines[0].by", "out of range"],
-    );
-}
-
-#[test]
-fn negative_practice() {
-    rejects(
-        &lego_with(|p| p["skills"][0]["practice"] = json!(-1)),
-        &["skills[0].practice", "invalid value"],
-    );
-}
-
-#[test]
-fn number_too_large_for_f64() {
+fn problems_with_a_number_out_of_range() {
     let text = lego_with(|_| {});
     let needle = "\"c\": 74.0";
     assert!(text.contains(needle), "the example has {needle}");
-    rejects(
-        &text.replacen(needle, "\"c\": 1e999", 1),
-        &["line ", "column", "number out of range"],
-    );
+    rejects_each(&[
+        (
+            "negative_c",
+            lego_with(|p| p["skills"][2]["c"] = json!(-1.0)),
+            &["skills[2].c", "-1 is out of range"],
+        ),
+        (
+            "negative_sd",
+            lego_with(|p| p["skills"][4]["sd"] = json!(-0.5)),
+            &["skills[4].sd", "-0.5 is out of range"],
+        ),
+        (
+            "negative_wait",
+            lego_with(|p| p["precedence"][1]["wait"] = json!(-3.0)),
+            &["precedence[1].wait", "-3 is out of range"],
+        ),
+        (
+            "negative_min",
+            lego_with(|p| p["jobs"][1]["min"] = json!(-20.0)),
+            &["jobs[1].min", "-20 is out of range"],
+        ),
+        (
+            "negative_deadline",
+            lego_with(|p| p["deadlines"][0]["by"] = json!(-1.0)),
+            &["deadlines[0].by", "out of range"],
+        ),
+        (
+            "negative_practice",
+            lego_with(|p| p["skills"][0]["practice"] = json!(-1)),
+            &["skills[0].practice", "invalid value"],
+        ),
+        (
+            "number_too_large_for_f64",
+            text.replacen(needle, "\"c\": 1e999", 1),
+            &["line ", "column", "number out of range"],
+        ),
+        (
+            "risk_zero",
+            lego_with(|p| p["risk"] = json!(0.0)),
+            &["risk", "strictly between 0 and 1"],
+        ),
+        (
+            "risk_one",
+            lego_with(|p| p["risk"] = json!(1.0)),
+            &["risk", "strictly between 0 and 1"],
+        ),
+        (
+            "risk_one_and_a_half",
+            lego_with(|p| p["risk"] = json!(1.5)),
+            &["risk", "1.5 is out of range", "strictly between 0 and 1"],
+        ),
+        (
+            "min_above_max",
+            lego_with(|p| {
+                p["jobs"][1]["min"] = json!(500.0);
+                p["jobs"][1]["max"] = json!(100.0);
+            }),
+            &["jobs[1]", "min (500) exceeds max (100)", "build-car#1"],
+        ),
+        // skills[12] is sawyer's fetch-car: k = 0 already.
+        (
+            "c_plus_k_zero",
+            lego_with(|p| p["skills"][12]["c"] = json!(0.0)),
+            &["skills[12]", "c + k must be positive"],
+        ),
+    ]);
 }
 
-#[test]
-fn risk_zero() {
-    rejects(
-        &lego_with(|p| p["risk"] = json!(0.0)),
-        &["risk", "strictly between 0 and 1"],
-    );
-}
+// ---------------------------------------------------------------- problems: precedence graph and deadlines
 
 #[test]
-fn risk_one() {
-    rejects(
-        &lego_with(|p| p["risk"] = json!(1.0)),
-        &["risk", "strictly between 0 and 1"],
-    );
-}
-
-#[test]
-fn risk_one_and_a_half() {
-    rejects(
-        &lego_with(|p| p["risk"] = json!(1.5)),
-        &["risk", "1.5 is out of range", "strictly between 0 and 1"],
-    );
-}
-
-#[test]
-fn min_above_max() {
-    rejects(
-        &lego_with(|p| {
-            p["jobs"][1]["min"] = json!(500.0);
-            p["jobs"][1]["max"] = json!(100.0);
-        }),
-        &["jobs[1]", "min (500) exceeds max (100)", "build-car#1"],
-    );
-}
-
-#[test]
-fn c_plus_k_zero() {
-    // skills[12] is sawyer's fetch-car: k = 0 already.
-    rejects(
-        &lego_with(|p| p["skills"][12]["c"] = json!(0.0)),
-        &["skills[12]", "c + k must be positive"],
-    );
-}
-
-// ---------------------------------------------------------------- problems: precedence graph
-
-#[test]
-fn precedence_cycle_of_three_jobs() {
-    // fetch-car#1 -> build-car#1 is in the example; close the loop through fetch-boat#1.
-    rejects(
-        &lego_with(|p| {
-            let list = p["precedence"].as_array_mut().unwrap();
-            list.push(json!({"before": "build-car#1", "after": "fetch-boat#1"}));
-            list.push(json!({"before": "fetch-boat#1", "after": "fetch-car#1", "wait": 1.0}));
-        }),
-        &[
-            "precedence",
-            "cycle",
-            "`fetch-car#1`",
-            "`build-car#1`",
-            "`fetch-boat#1`",
-        ],
-    );
-}
-
-#[test]
-fn self_precedence() {
-    rejects(
-        &lego_with(|p| {
-            p["precedence"]
-                .as_array_mut()
-                .unwrap()
-                .push(json!({"before": "build-car#1", "after": "build-car#1"}));
-        }),
-        &["precedence", "cycle", "`build-car#1`"],
-    );
-}
-
-// ---------------------------------------------------------------- problems: deadlines
-
-#[test]
-fn deadline_with_job_and_within() {
-    rejects(
-        &lego_with(|p| p["deadlines"][0] = json!({"job": "build-car#1", "within": 300.0})),
-        &["deadlines[0]", "either absolute", "relative"],
-    );
-}
-
-#[test]
-fn deadline_with_all_fields() {
-    rejects(
-        &lego_with(|p| {
-            p["deadlines"][0] = json!({
-                "job": "build-car#1", "by": 400.0,
-                "from": "fetch-car#1", "to": "build-car#1", "within": 300.0
-            });
-        }),
-        &["deadlines[0]", "either absolute"],
-    );
-}
-
-#[test]
-fn deadline_without_fields() {
-    rejects(
-        &lego_with(|p| p["deadlines"][0] = json!({})),
-        &["deadlines[0]", "either absolute"],
-    );
+fn problems_with_a_bad_precedence_graph_or_deadline() {
+    rejects_each(&[
+        // fetch-car#1 -> build-car#1 is in the example; close the loop through fetch-boat#1.
+        (
+            "precedence_cycle_of_three_jobs",
+            lego_with(|p| {
+                let list = p["precedence"].as_array_mut().unwrap();
+                list.push(json!({"before": "build-car#1", "after": "fetch-boat#1"}));
+                list.push(json!({"before": "fetch-boat#1", "after": "fetch-car#1", "wait": 1.0}));
+            }),
+            &[
+                "precedence",
+                "cycle",
+                "`fetch-car#1`",
+                "`build-car#1`",
+                "`fetch-boat#1`",
+            ],
+        ),
+        (
+            "self_precedence",
+            lego_with(|p| {
+                p["precedence"]
+                    .as_array_mut()
+                    .unwrap()
+                    .push(json!({"before": "build-car#1", "after": "build-car#1"}));
+            }),
+            &["precedence", "cycle", "`build-car#1`"],
+        ),
+        (
+            "deadline_with_job_and_within",
+            lego_with(|p| p["deadlines"][0] = json!({"job": "build-car#1", "within": 300.0})),
+            &["deadlines[0]", "either absolute", "relative"],
+        ),
+        (
+            "deadline_with_all_fields",
+            lego_with(|p| {
+                p["deadlines"][0] = json!({
+                    "job": "build-car#1", "by": 400.0,
+                    "from": "fetch-car#1", "to": "build-car#1", "within": 300.0
+                });
+            }),
+            &["deadlines[0]", "either absolute"],
+        ),
+        (
+            "deadline_without_fields",
+            lego_with(|p| p["deadlines"][0] = json!({})),
+            &["deadlines[0]", "either absolute"],
+        ),
+    ]);
 }
 
 // ---------------------------------------------------------------- schedules
 
 #[test]
-fn schedule_job_missing() {
-    schedule_rejected(
-        &schedule_with(|s| {
-            s["agents"]["alex"].as_array_mut().unwrap().pop();
-        }),
-        &["agents", "job `build-tower#1` is in no agent's list"],
-    );
-}
-
-#[test]
-fn schedule_job_listed_twice() {
-    // sam can build cars too, so only the repetition is wrong.
-    schedule_rejected(
-        &schedule_with(|s| {
-            s["agents"]["sam"]
-                .as_array_mut()
-                .unwrap()
-                .push(json!("build-car#1"));
-        }),
-        &[
-            "agents.sam[3]",
-            "job `build-car#1` is listed twice",
-            "agents.alex[0]",
-        ],
-    );
-}
-
-#[test]
-fn schedule_job_on_an_agent_without_the_skill() {
-    schedule_rejected(
-        &schedule_with(|s| {
-            s["agents"]["alex"].as_array_mut().unwrap().remove(0);
-            s["agents"]["sawyer"]
-                .as_array_mut()
-                .unwrap()
-                .push(json!("build-car#1"));
-        }),
-        &[
-            "agents.sawyer[6]",
-            "agent `sawyer` has no skill for task `build-car` of job `build-car#1`",
-        ],
-    );
-}
-
-#[test]
-fn schedule_unknown_agent() {
-    schedule_rejected(
-        &schedule_with(|s| s["agents"]["bob"] = json!([])),
-        &["agents.bob", "unknown agent `bob`"],
-    );
-}
-
-#[test]
-fn schedule_unknown_job() {
-    schedule_rejected(
-        &schedule_with(|s| {
-            s["agents"]["alex"]
-                .as_array_mut()
-                .unwrap()
-                .push(json!("build-ufo#1"));
-        }),
-        &["agents.alex[3]", "unknown job `build-ufo#1`"],
-    );
-}
-
-#[test]
-fn schedule_with_unknown_top_level_field() {
-    schedule_rejected(
-        &schedule_with(|s| s["makespan"] = json!(3)),
-        &["unknown field `makespan`"],
-    );
-}
-
-#[test]
-fn schedule_wrong_version() {
-    schedule_rejected(
-        &schedule_with(|s| s["version"] = json!(2)),
-        &["version", "unsupported format version 2"],
-    );
-}
-
-#[test]
-fn schedule_truncated() {
+fn bad_schedules() {
     let text = schedule_with(|_| {});
-    schedule_rejected(&text[..text.len() / 2], &["invalid JSON"]);
-}
-
-/// The same agent twice in the `agents` object. A JSON map keeps only one of
-/// the two lists, so this must be reported rather than silently losing jobs
-/// (`format::AgentLists` exists for exactly this).
-#[test]
-fn schedule_same_agent_key_twice() {
-    // Both lists of alex are complete, so keeping either one would pass every other check.
-    let text = schedule_with(|_| {});
+    // The same agent twice in the `agents` object. A JSON map keeps only one
+    // of the two lists, so this must be reported rather than silently losing
+    // jobs (`format::AgentLists` exists for exactly this). Both lists of alex
+    // are complete, so keeping either one would pass every other check.
     let needle = "\"sam\": [";
     assert!(text.contains(needle), "the schedule lists sam");
     let doubled = text.replacen(
@@ -733,7 +526,82 @@ fn schedule_same_agent_key_twice() {
         "\"alex\": [\"build-car#1\", \"build-plane#1\", \"build-tower#1\"],\n    \"sam\": [",
         1,
     );
-    schedule_rejected(&doubled, &["duplicate key `alex`"]);
+    let cases: &[Case] = &[
+        (
+            "schedule_job_missing",
+            schedule_with(|s| {
+                s["agents"]["alex"].as_array_mut().unwrap().pop();
+            }),
+            &["agents", "job `build-tower#1` is in no agent's list"],
+        ),
+        // sam can build cars too, so only the repetition is wrong.
+        (
+            "schedule_job_listed_twice",
+            schedule_with(|s| {
+                s["agents"]["sam"]
+                    .as_array_mut()
+                    .unwrap()
+                    .push(json!("build-car#1"));
+            }),
+            &[
+                "agents.sam[3]",
+                "job `build-car#1` is listed twice",
+                "agents.alex[0]",
+            ],
+        ),
+        (
+            "schedule_job_on_an_agent_without_the_skill",
+            schedule_with(|s| {
+                s["agents"]["alex"].as_array_mut().unwrap().remove(0);
+                s["agents"]["sawyer"]
+                    .as_array_mut()
+                    .unwrap()
+                    .push(json!("build-car#1"));
+            }),
+            &[
+                "agents.sawyer[6]",
+                "agent `sawyer` has no skill for task `build-car` of job `build-car#1`",
+            ],
+        ),
+        (
+            "schedule_unknown_agent",
+            schedule_with(|s| s["agents"]["bob"] = json!([])),
+            &["agents.bob", "unknown agent `bob`"],
+        ),
+        (
+            "schedule_unknown_job",
+            schedule_with(|s| {
+                s["agents"]["alex"]
+                    .as_array_mut()
+                    .unwrap()
+                    .push(json!("build-ufo#1"));
+            }),
+            &["agents.alex[3]", "unknown job `build-ufo#1`"],
+        ),
+        (
+            "schedule_with_unknown_top_level_field",
+            schedule_with(|s| s["makespan"] = json!(3)),
+            &["unknown field `makespan`"],
+        ),
+        (
+            "schedule_wrong_version",
+            schedule_with(|s| s["version"] = json!(2)),
+            &["version", "unsupported format version 2"],
+        ),
+        (
+            "schedule_truncated",
+            text[..text.len() / 2].to_string(),
+            &["invalid JSON"],
+        ),
+        (
+            "schedule_same_agent_key_twice",
+            doubled,
+            &["duplicate key `alex`"],
+        ),
+    ];
+    for (case, schedule, fragments) in cases {
+        schedule_rejected_for(case, LEGO, schedule, fragments);
+    }
 }
 
 /// An extra precedence `build-car#1 -> fetch-plane#1` is consistent with the
@@ -759,6 +627,7 @@ fn schedule_order_contradicting_the_precedences() {
         s["agents"]["sawyer"].as_array_mut().unwrap().reverse();
     });
     schedule_rejected_for(
+        "schedule_order_contradicting_the_precedences",
         &problem,
         &reversed,
         &[
@@ -794,60 +663,51 @@ fn observations_valid() {
 }
 
 #[test]
-fn observations_unknown_agent() {
-    observations_rejected(
-        json!([
-            {"agent": "alex", "task": "build-car", "duration": 95.2},
-            {"agent": "bob", "task": "build-car", "duration": 95.2}
-        ]),
-        &["observations[1].agent", "unknown agent `bob`"],
-    );
-}
-
-#[test]
-fn observations_unknown_task() {
-    observations_rejected(
-        json!([{"agent": "alex", "task": "build-ufo", "duration": 95.2}]),
-        &["observations[0].task", "unknown task `build-ufo`"],
-    );
-}
-
-#[test]
-fn observations_agent_without_the_skill() {
-    observations_rejected(
-        json!([{"agent": "sawyer", "task": "build-car", "duration": 95.2}]),
-        &[
-            "observations[0]",
-            "agent `sawyer` has no skill for task `build-car`",
-        ],
-    );
-}
-
-#[test]
-fn observations_zero_duration() {
-    observations_rejected(
-        json!([{"agent": "alex", "task": "build-car", "duration": 0.0}]),
-        &["observations[0].duration", "out of range", "> 0"],
-    );
-}
-
-#[test]
-fn observations_negative_duration() {
-    observations_rejected(
-        json!([
-            {"agent": "alex", "task": "build-car", "duration": 90.0},
-            {"agent": "alex", "task": "build-car", "duration": -4.0}
-        ]),
-        &["observations[1].duration", "-4 is out of range"],
-    );
-}
-
-#[test]
-fn observations_unknown_field() {
-    observations_rejected(
-        json!([{"agent": "alex", "task": "build-car", "duration": 9.0, "when": "monday"}]),
-        &["observations[0]", "unknown field `when`"],
-    );
+fn bad_observations() {
+    let cases: &[(&str, Value, &[&str])] = &[
+        (
+            "observations_unknown_agent",
+            json!([
+                {"agent": "alex", "task": "build-car", "duration": 95.2},
+                {"agent": "bob", "task": "build-car", "duration": 95.2}
+            ]),
+            &["observations[1].agent", "unknown agent `bob`"],
+        ),
+        (
+            "observations_unknown_task",
+            json!([{"agent": "alex", "task": "build-ufo", "duration": 95.2}]),
+            &["observations[0].task", "unknown task `build-ufo`"],
+        ),
+        (
+            "observations_agent_without_the_skill",
+            json!([{"agent": "sawyer", "task": "build-car", "duration": 95.2}]),
+            &[
+                "observations[0]",
+                "agent `sawyer` has no skill for task `build-car`",
+            ],
+        ),
+        (
+            "observations_zero_duration",
+            json!([{"agent": "alex", "task": "build-car", "duration": 0.0}]),
+            &["observations[0].duration", "out of range", "> 0"],
+        ),
+        (
+            "observations_negative_duration",
+            json!([
+                {"agent": "alex", "task": "build-car", "duration": 90.0},
+                {"agent": "alex", "task": "build-car", "duration": -4.0}
+            ]),
+            &["observations[1].duration", "-4 is out of range"],
+        ),
+        (
+            "observations_unknown_field",
+            json!([{"agent": "alex", "task": "build-car", "duration": 9.0, "when": "monday"}]),
+            &["observations[0]", "unknown field `when`"],
+        ),
+    ];
+    for (case, observations, fragments) in cases {
+        observations_rejected(case, observations, fragments);
+    }
 }
 
 // ---------------------------------------------------------------- files and stdin
@@ -856,7 +716,12 @@ fn observations_unknown_field() {
 fn nonexistent_file() {
     let dir = TempDir::new().unwrap();
     let output = run_in(dir.path(), &["validate", "no-such-problem.json"]);
-    assert_invalid(&output, "no-such-problem.json", &["cannot read"]);
+    assert_invalid(
+        "nonexistent_file",
+        &output,
+        "no-such-problem.json",
+        &["cannot read"],
+    );
     let output = run_in(
         dir.path(),
         &[
@@ -867,7 +732,12 @@ fn nonexistent_file() {
             "mean",
         ],
     );
-    assert_invalid(&output, "no-such-schedule.json", &["cannot read"]);
+    assert_invalid(
+        "nonexistent_file",
+        &output,
+        "no-such-schedule.json",
+        &["cannot read"],
+    );
 }
 
 #[test]
@@ -876,7 +746,12 @@ fn every_invalid_file_is_reported() {
     write(&dir, "one.json", "");
     write(&dir, "two.json", &lego_with(|p| p["risk"] = json!(2.0)));
     let output = run_in(dir.path(), &["validate", "one.json", LEGO_PATH, "two.json"]);
-    assert_invalid(&output, "one.json", &["two.json", "empty", "risk"]);
+    assert_invalid(
+        "every_invalid_file_is_reported",
+        &output,
+        "one.json",
+        &["two.json", "empty", "risk"],
+    );
     assert!(
         stdout(&output).contains("valid problem"),
         "{}",
@@ -893,7 +768,7 @@ fn not_utf8() {
     )
     .unwrap();
     let output = run_in(dir.path(), &["validate", BAD_PROBLEM]);
-    assert_invalid(&output, BAD_PROBLEM, &["UTF-8"]);
+    assert_invalid("not_utf8", &output, BAD_PROBLEM, &["UTF-8"]);
 }
 
 #[test]
@@ -917,13 +792,18 @@ fn dash_reads_stdin() {
 #[test]
 fn invalid_stdin_is_named() {
     let output = run_with_stdin(&["validate", "-"], b"{\"version\": 1");
-    assert_invalid(&output, "<stdin>", &["invalid JSON"]);
+    assert_invalid(
+        "invalid_stdin_is_named",
+        &output,
+        "<stdin>",
+        &["invalid JSON"],
+    );
 }
 
 #[test]
 fn stdin_only_once() {
     let output = run_with_stdin(&["validate", "-", "-"], LEGO.as_bytes());
-    assert_invalid(&output, "-", &["standard input"]);
+    assert_invalid("stdin_only_once", &output, "-", &["standard input"]);
 }
 
 // ---------------------------------------------------------------- flags
@@ -943,7 +823,7 @@ fn evaluate_zero_samples() {
             "0",
         ],
     );
-    assert_invalid(&output, "--samples", &["found 0"]);
+    assert_invalid("evaluate_zero_samples", &output, "--samples", &["found 0"]);
     assert!(output.stdout.is_empty(), "{}", describe(&output));
 }
 
@@ -951,7 +831,7 @@ fn evaluate_zero_samples() {
 fn generate_zero_jobs() {
     let dir = TempDir::new().unwrap();
     let output = run_in(dir.path(), &["generate", "--jobs", "0"]);
-    assert_invalid(&output, "--jobs", &["at least 1"]);
+    assert_invalid("generate_zero_jobs", &output, "--jobs", &["at least 1"]);
     assert!(output.stdout.is_empty(), "{}", describe(&output));
 }
 
@@ -959,7 +839,7 @@ fn generate_zero_jobs() {
 fn generate_zero_agents() {
     let dir = TempDir::new().unwrap();
     let output = run_in(dir.path(), &["generate", "--agents", "0"]);
-    assert_invalid(&output, "--agents", &["at least 1"]);
+    assert_invalid("generate_zero_agents", &output, "--agents", &["at least 1"]);
 }
 
 #[test]

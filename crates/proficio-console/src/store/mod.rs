@@ -76,6 +76,21 @@ pub struct NewSession {
     pub document: String,
 }
 
+impl NewSession {
+    /// The session as stored under `id`, no round recorded yet.
+    fn stored(self, id: i64) -> StoredSession {
+        StoredSession {
+            id,
+            name: self.name,
+            strategy: self.strategy,
+            drawn: self.drawn,
+            rounds: self.rounds,
+            recorded: 0,
+            document: self.document,
+        }
+    }
+}
+
 /// What a conditional update did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Update {
@@ -85,6 +100,24 @@ pub enum Update {
     NotFound,
     /// The stored session had another count of recorded rounds: nothing changed.
     Conflict,
+}
+
+impl Update {
+    /// The outcome of an update that changed `changed` rows: done if it
+    /// changed the one, otherwise a conflict if the session exists (asked
+    /// only then, in the update's transaction) and not found if it does not.
+    fn of(
+        changed: u64,
+        session_exists: impl FnOnce() -> Result<bool, StoreError>,
+    ) -> Result<Update, StoreError> {
+        Ok(if changed == 1 {
+            Update::Done
+        } else if session_exists()? {
+            Update::Conflict
+        } else {
+            Update::NotFound
+        })
+    }
 }
 
 /// One person's stored questionnaire.
@@ -107,6 +140,18 @@ pub enum SurveyAdded {
     NotFound,
     /// That person already has answers in that session: nothing changed.
     Exists,
+}
+
+impl SurveyAdded {
+    /// The outcome of an insert into an existing session that added `added`
+    /// rows: none means the person had answers there already.
+    fn of(added: u64) -> SurveyAdded {
+        if added == 1 {
+            SurveyAdded::Done
+        } else {
+            SurveyAdded::Exists
+        }
+    }
 }
 
 /// A failure of the store itself (not of the input).
@@ -197,23 +242,19 @@ pub(crate) mod contract {
     pub fn a_person_answers_once_per_session(store: &dyn Store) {
         store.create(new_session("a")).unwrap();
         store.create(new_session("b")).unwrap();
-        assert_eq!(
-            store.add_survey(1, "ann", "[1]").unwrap(),
-            SurveyAdded::Done
-        );
-        assert_eq!(
-            store.add_survey(1, "ann", "[2]").unwrap(),
-            SurveyAdded::Exists
-        );
-        assert_eq!(
-            store.add_survey(2, "ann", "[3]").unwrap(),
-            SurveyAdded::Done
-        );
-        assert_eq!(
-            store.add_survey(9, "ann", "[4]").unwrap(),
-            SurveyAdded::NotFound
-        );
-        assert_eq!(store.add_survey(1, "bo", "[5]").unwrap(), SurveyAdded::Done);
+        for (session, person, answers, outcome) in [
+            (1, "ann", "[1]", SurveyAdded::Done),
+            (1, "ann", "[2]", SurveyAdded::Exists),
+            (2, "ann", "[3]", SurveyAdded::Done),
+            (9, "ann", "[4]", SurveyAdded::NotFound),
+            (1, "bo", "[5]", SurveyAdded::Done),
+        ] {
+            assert_eq!(
+                store.add_survey(session, person, answers).unwrap(),
+                outcome,
+                "{person}'s answers {answers} in session {session}"
+            );
+        }
         let all = store.surveys(None).unwrap();
         let answers: Vec<&str> = all.iter().map(|s| s.answers.as_str()).collect();
         assert_eq!(answers, ["[1]", "[5]", "[3]"]);

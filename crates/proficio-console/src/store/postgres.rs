@@ -17,7 +17,7 @@
 use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
 use std::time::Duration;
 
-use postgres::{Client, NoTls, Row};
+use postgres::{Client, NoTls, Row, Transaction};
 
 use super::{NewSession, Store, StoreError, StoredSession, StoredSurvey, SurveyAdded, Update};
 
@@ -231,6 +231,13 @@ fn int(value: u32) -> Result<i32, StoreError> {
     i32::try_from(value).map_err(|_| StoreError(format!("{value} is too large to store")))
 }
 
+/// Whether session `id` exists, asked in the transaction `tx`.
+fn session_exists(tx: &mut Transaction, id: i64) -> Result<bool, StoreError> {
+    Ok(tx
+        .query_opt("SELECT 1 FROM sessions WHERE id = $1", &[&id])?
+        .is_some())
+}
+
 impl Store for PostgresStore {
     fn create(&self, session: NewSession) -> Result<StoredSession, StoreError> {
         let mut client = self.pool.get()?;
@@ -245,15 +252,7 @@ impl Store for PostgresStore {
                 &session.document,
             ],
         )?;
-        Ok(StoredSession {
-            id: row.try_get(0)?,
-            name: session.name,
-            strategy: session.strategy,
-            drawn: session.drawn,
-            rounds: session.rounds,
-            recorded: 0,
-            document: session.document,
-        })
+        Ok(session.stored(row.try_get(0)?))
     }
 
     fn list(&self) -> Result<Vec<StoredSession>, StoreError> {
@@ -288,16 +287,7 @@ impl Store for PostgresStore {
              WHERE id = $3 AND recorded = $4",
             &[&document, &int(recorded)?, &id, &int(expected)?],
         )?;
-        let outcome = if changed == 1 {
-            Update::Done
-        } else if tx
-            .query_opt("SELECT 1 FROM sessions WHERE id = $1", &[&id])?
-            .is_some()
-        {
-            Update::Conflict
-        } else {
-            Update::NotFound
-        };
+        let outcome = Update::of(changed, || session_exists(&mut tx, id))?;
         tx.commit()?;
         Ok(outcome)
     }
@@ -310,10 +300,7 @@ impl Store for PostgresStore {
     ) -> Result<SurveyAdded, StoreError> {
         let mut client = self.pool.get()?;
         let mut tx = client.transaction()?;
-        if tx
-            .query_opt("SELECT 1 FROM sessions WHERE id = $1", &[&session])?
-            .is_none()
-        {
+        if !session_exists(&mut tx, session)? {
             return Ok(SurveyAdded::NotFound);
         }
         let added = tx.execute(
@@ -322,11 +309,7 @@ impl Store for PostgresStore {
             &[&session, &text(person, "person's name")?, &answers],
         )?;
         tx.commit()?;
-        Ok(if added == 1 {
-            SurveyAdded::Done
-        } else {
-            SurveyAdded::Exists
-        })
+        Ok(SurveyAdded::of(added))
     }
 
     fn surveys(&self, session: Option<i64>) -> Result<Vec<StoredSurvey>, StoreError> {
@@ -684,28 +667,36 @@ mod tests {
         Some((db, store))
     }
 
+    /// Runs a contract test on a fresh scratch database named after `test`
+    /// (nothing where no PostgreSQL server is configured).
+    fn on_a_fresh_store(test: &str, check: fn(&dyn Store)) {
+        if let Some((_db, store)) = store(test) {
+            check(&store);
+        }
+    }
+
     #[test]
     fn contract_updates_only_the_round_it_read() {
-        let Some((_db, store)) = store("contract_updates_only_the_round_it_read") else {
-            return;
-        };
-        super::super::contract::updates_only_the_round_it_read(&store);
+        on_a_fresh_store(
+            "contract_updates_only_the_round_it_read",
+            super::super::contract::updates_only_the_round_it_read,
+        );
     }
 
     #[test]
     fn contract_a_person_answers_once_per_session() {
-        let Some((_db, store)) = store("contract_a_person_answers_once_per_session") else {
-            return;
-        };
-        super::super::contract::a_person_answers_once_per_session(&store);
+        on_a_fresh_store(
+            "contract_a_person_answers_once_per_session",
+            super::super::contract::a_person_answers_once_per_session,
+        );
     }
 
     #[test]
     fn contract_concurrent_submissions_one_wins() {
-        let Some((_db, store)) = store("contract_concurrent_submissions_one_wins") else {
-            return;
-        };
-        super::super::contract::concurrent_submissions_one_wins(&store);
+        on_a_fresh_store(
+            "contract_concurrent_submissions_one_wins",
+            super::super::contract::concurrent_submissions_one_wins,
+        );
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::Mutex;
 
-use rusqlite::{Connection, OptionalExtension, params};
+use rusqlite::{Connection, OptionalExtension, Transaction, params};
 
 use super::{NewSession, Store, StoreError, StoredSession, StoredSurvey, SurveyAdded, Update};
 
@@ -102,6 +102,14 @@ fn row_to_session(row: &rusqlite::Row<'_>) -> rusqlite::Result<StoredSession> {
     })
 }
 
+/// Whether session `id` exists, asked in the transaction `tx`.
+fn session_exists(tx: &Transaction, id: i64) -> Result<bool, StoreError> {
+    let found: Option<i64> = tx
+        .query_row("SELECT id FROM sessions WHERE id = ?1", [id], |r| r.get(0))
+        .optional()?;
+    Ok(found.is_some())
+}
+
 impl Store for SqliteStore {
     fn create(&self, session: NewSession) -> Result<StoredSession, StoreError> {
         let connection = self.connection();
@@ -117,15 +125,7 @@ impl Store for SqliteStore {
             ],
             |row| row.get(0),
         )?;
-        Ok(StoredSession {
-            id,
-            name: session.name,
-            strategy: session.strategy,
-            drawn: session.drawn,
-            rounds: session.rounds,
-            recorded: 0,
-            document: session.document,
-        })
+        Ok(session.stored(id))
     }
 
     fn list(&self) -> Result<Vec<StoredSession>, StoreError> {
@@ -158,18 +158,7 @@ impl Store for SqliteStore {
              WHERE id = ?3 AND recorded = ?4",
             params![document, recorded, id, expected],
         )?;
-        let outcome = if changed == 1 {
-            Update::Done
-        } else {
-            let exists: Option<i64> = tx
-                .query_row("SELECT id FROM sessions WHERE id = ?1", [id], |r| r.get(0))
-                .optional()?;
-            if exists.is_some() {
-                Update::Conflict
-            } else {
-                Update::NotFound
-            }
-        };
+        let outcome = Update::of(changed as u64, || session_exists(&tx, id))?;
         tx.commit()?;
         Ok(outcome)
     }
@@ -182,12 +171,7 @@ impl Store for SqliteStore {
     ) -> Result<SurveyAdded, StoreError> {
         let mut connection = self.connection();
         let tx = connection.transaction()?;
-        let exists: Option<i64> = tx
-            .query_row("SELECT id FROM sessions WHERE id = ?1", [session], |r| {
-                r.get(0)
-            })
-            .optional()?;
-        if exists.is_none() {
+        if !session_exists(&tx, session)? {
             return Ok(SurveyAdded::NotFound);
         }
         let added = tx.execute(
@@ -196,11 +180,7 @@ impl Store for SqliteStore {
             params![session, person, answers],
         )?;
         tx.commit()?;
-        Ok(if added == 1 {
-            SurveyAdded::Done
-        } else {
-            SurveyAdded::Exists
-        })
+        Ok(SurveyAdded::of(added as u64))
     }
 
     fn surveys(&self, session: Option<i64>) -> Result<Vec<StoredSurvey>, StoreError> {
@@ -229,22 +209,25 @@ mod tests {
         SqliteStore::open(&dir.path().join("s.db")).unwrap()
     }
 
+    /// Runs a contract test on a fresh store in a temporary directory.
+    fn on_a_fresh_store(check: fn(&dyn Store)) {
+        let dir = tempfile::tempdir().unwrap();
+        check(&store(&dir));
+    }
+
     #[test]
     fn contract_updates_only_the_round_it_read() {
-        let dir = tempfile::tempdir().unwrap();
-        contract::updates_only_the_round_it_read(&store(&dir));
+        on_a_fresh_store(contract::updates_only_the_round_it_read);
     }
 
     #[test]
     fn contract_a_person_answers_once_per_session() {
-        let dir = tempfile::tempdir().unwrap();
-        contract::a_person_answers_once_per_session(&store(&dir));
+        on_a_fresh_store(contract::a_person_answers_once_per_session);
     }
 
     #[test]
     fn contract_concurrent_submissions_one_wins() {
-        let dir = tempfile::tempdir().unwrap();
-        contract::concurrent_submissions_one_wins(&store(&dir));
+        on_a_fresh_store(contract::concurrent_submissions_one_wins);
     }
 
     #[test]
