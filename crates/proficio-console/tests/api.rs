@@ -332,7 +332,7 @@ async fn bad_bodies_are_clear_errors_and_store_nothing(db: Db) {
     let (_, before) = server.get(&format!("/api/sessions/{id}")).await;
 
     let expect = |status: StatusCode, body: &Value, want: StatusCode, needle: &str| {
-        assert_eq!(status, want, "{body}");
+        assert_eq!(status, want, "{needle}: {body}");
         let message = body["error"].as_str().expect("an error message");
         assert!(
             message.contains(needle),
@@ -361,32 +361,17 @@ async fn bad_bodies_are_clear_errors_and_store_nothing(db: Db) {
     );
 
     let negative = times_for(&view, |i| json!(if i == 4 { -3.0 } else { 50.0 }));
-    let (s, b) = server.post(&path, &negative).await;
-    expect(
-        s,
-        &b,
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "observations[4].duration",
-    );
-
     let text = times_for(&view, |i| if i == 2 { json!("fast") } else { json!(50.0) });
-    let (s, b) = server.post(&path, &text).await;
-    expect(
-        s,
-        &b,
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "observations[2].duration",
-    );
-
     let mut unknown = good_times(&view);
     unknown["observations"][0]["agent"] = json!("robin");
-    let (s, b) = server.post(&path, &unknown).await;
-    expect(
-        s,
-        &b,
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "unknown agent `robin`",
-    );
+    for (times, needle) in [
+        (negative, "observations[4].duration"),
+        (text, "observations[2].duration"),
+        (unknown, "unknown agent `robin`"),
+    ] {
+        let (s, b) = server.post(&path, &times).await;
+        expect(s, &b, StatusCode::UNPROCESSABLE_ENTITY, needle);
+    }
 
     let big = format!(
         "{{\"version\": 1, \"pad\": \"{}\"}}",
@@ -403,74 +388,41 @@ async fn bad_bodies_are_clear_errors_and_store_nothing(db: Db) {
     expect(s, &b, StatusCode::BAD_REQUEST, "invalid JSON");
     let (s, b) = server.post_text("/api/sessions", big).await;
     expect(s, &b, StatusCode::PAYLOAD_TOO_LARGE, "larger than");
-    let (s, b) = server
-        .post(
-            "/api/sessions",
-            &json!({"problem": lego(), "strategy": "greedy"}),
-        )
-        .await;
-    expect(
-        s,
-        &b,
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "unknown strategy `greedy`",
-    );
     let mut broken = lego();
     broken["skills"][0]["sd"] = json!(-1.0);
-    let (s, b) = server
-        .post(
-            "/api/sessions",
-            &json!({"problem": broken, "strategy": "exploit"}),
-        )
-        .await;
-    expect(
-        s,
-        &b,
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "problem: skills[0].sd",
-    );
-    let (s, b) = server
-        .post(
-            "/api/sessions",
-            &json!({"problem": lego(), "strategy": "exploit", "rounds": 0}),
-        )
-        .await;
-    expect(s, &b, StatusCode::UNPROCESSABLE_ENTITY, "rounds");
-    let (s, b) = server
-        .post(
-            "/api/sessions",
-            &json!({"problem": lego(), "strategy": "exploit", "colour": 1}),
-        )
-        .await;
-    expect(s, &b, StatusCode::UNPROCESSABLE_ENTITY, "colour");
     // A NUL character (which PostgreSQL's text cannot hold) is refused on
     // every store with its place, and so is any control character in a name.
     let mut with_nul = lego();
     with_nul["jobs"][2]["id"] = json!("build\u{0}car#9");
-    let (s, b) = server
-        .post(
-            "/api/sessions",
-            &json!({"problem": with_nul, "strategy": "exploit"}),
-        )
-        .await;
-    expect(
-        s,
-        &b,
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "problem.jobs[2].id: a NUL",
-    );
-    let (s, b) = server
-        .post(
-            "/api/sessions",
-            &json!({"problem": lego(), "strategy": "exploit", "name": "a\u{0}b"}),
-        )
-        .await;
-    expect(
-        s,
-        &b,
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "name: control characters",
-    );
+    for (body, needle) in [
+        (
+            json!({"problem": lego(), "strategy": "greedy"}),
+            "unknown strategy `greedy`",
+        ),
+        (
+            json!({"problem": broken, "strategy": "exploit"}),
+            "problem: skills[0].sd",
+        ),
+        (
+            json!({"problem": lego(), "strategy": "exploit", "rounds": 0}),
+            "rounds",
+        ),
+        (
+            json!({"problem": lego(), "strategy": "exploit", "colour": 1}),
+            "colour",
+        ),
+        (
+            json!({"problem": with_nul, "strategy": "exploit"}),
+            "problem.jobs[2].id: a NUL",
+        ),
+        (
+            json!({"problem": lego(), "strategy": "exploit", "name": "a\u{0}b"}),
+            "name: control characters",
+        ),
+    ] {
+        let (s, b) = server.post("/api/sessions", &body).await;
+        expect(s, &b, StatusCode::UNPROCESSABLE_ENTITY, needle);
+    }
     let (_, list) = server.get("/api/sessions").await;
     assert_eq!(list.as_array().unwrap().len(), 1);
     server.stop().await;

@@ -133,6 +133,14 @@ pub enum InputError {
     },
 }
 
+impl InputError {
+    /// A reference at `place` to the `what` (agent, task or job) `name`,
+    /// which the problem does not define.
+    pub(crate) fn unknown_reference(place: String, what: &'static str, name: String) -> Self {
+        InputError::UnknownReference { place, what, name }
+    }
+}
+
 fn cycle_text(jobs: &[String]) -> String {
     let mut text: Vec<String> = jobs.iter().map(|j| format!("`{j}`")).collect();
     if let Some(first) = text.first().cloned() {

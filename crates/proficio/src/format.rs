@@ -110,11 +110,11 @@ impl ProblemFile {
         };
         for (i, (old, new)) in renames.iter().enumerate() {
             if !self.agents.iter().any(|a| a.id == *old) {
-                return Err(InputError::UnknownReference {
-                    place: format!("renames[{i}]"),
-                    what: "agent",
-                    name: old.clone(),
-                });
+                return Err(InputError::unknown_reference(
+                    format!("renames[{i}]"),
+                    "agent",
+                    old.clone(),
+                ));
             }
             if let Some(first) = renames[..i].iter().position(|(o, _)| o == old) {
                 return Err(invalid(

@@ -358,6 +358,15 @@ mod tests {
     use super::*;
     use crate::model::Problem;
 
+    /// The problem of `jobs` jobs from `seed`, the defaults otherwise.
+    fn with_jobs(jobs: usize, seed: u64) -> ProblemFile {
+        let config = GeneratorConfig {
+            jobs,
+            ..GeneratorConfig::default()
+        };
+        generate(&config, seed).unwrap()
+    }
+
     #[test]
     fn the_same_seed_gives_the_same_problem() {
         let config = GeneratorConfig::default();
@@ -407,22 +416,14 @@ mod tests {
     #[test]
     fn about_one_job_in_five_has_a_deadline() {
         // 5000 jobs: the count is Binomial(5000, 0.2), sd = sqrt(5000 * 0.16) ~ 28.3.
-        let config = GeneratorConfig {
-            jobs: 5000,
-            ..GeneratorConfig::default()
-        };
-        let file = generate(&config, 3).unwrap();
+        let file = with_jobs(5000, 3);
         let n = file.deadlines.len() as f64;
         assert!((n - 1000.0).abs() < 3.0 * 28.3, "{n} deadlines");
     }
 
     #[test]
     fn precondition_counts_follow_the_weights() {
-        let config = GeneratorConfig {
-            jobs: 4000,
-            ..GeneratorConfig::default()
-        };
-        let file = generate(&config, 5).unwrap();
+        let file = with_jobs(4000, 5);
         // Mean preconditions per job: 0.3 + 0.4 + 0.3 = 1.0; the count has variance 1.0
         // per job, so the total over 4000 jobs has sd ~ 63.
         let total = file.precedence.len() as f64;

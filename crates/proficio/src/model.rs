@@ -220,14 +220,13 @@ impl Problem {
         let mut skill_place: HashMap<(AgentId, TaskId), usize> = HashMap::new();
         for (i, entry) in file.skills.iter().enumerate() {
             let place = format!("skills[{i}]");
-            let agent =
-                *agent_index
-                    .get(&entry.agent)
-                    .ok_or_else(|| InputError::UnknownReference {
-                        place: format!("{place}.agent"),
-                        what: "agent",
-                        name: entry.agent.clone(),
-                    })?;
+            let agent = *agent_index.get(&entry.agent).ok_or_else(|| {
+                InputError::unknown_reference(
+                    format!("{place}.agent"),
+                    "agent",
+                    entry.agent.clone(),
+                )
+            })?;
             check_id(&format!("{place}.task"), &entry.task)?;
             let task = *task_index.entry(entry.task.clone()).or_insert_with(|| {
                 tasks.push(Task {
@@ -681,11 +680,7 @@ fn lookup_job(
     job_index
         .get(name)
         .copied()
-        .ok_or_else(|| InputError::UnknownReference {
-            place,
-            what: "job",
-            name: name.to_string(),
-        })
+        .ok_or_else(|| InputError::unknown_reference(place, "job", name.to_string()))
 }
 
 fn validate_precedences(

@@ -336,6 +336,18 @@ pub fn clamped_moments(mean: f64, sd: f64, lo: f64, hi: f64) -> (f64, f64) {
 mod tests {
     use super::*;
 
+    /// Asserts that `f` (named `name`) is within relative `tolerance` of each
+    /// `(x, want)` reference value.
+    fn assert_relative(name: &str, f: fn(f64) -> f64, cases: &[(f64, f64)], tolerance: f64) {
+        for &(x, want) in cases {
+            let got = f(x);
+            assert!(
+                ((got - want) / want).abs() < tolerance,
+                "{name}({x}) = {got}, want {want}"
+            );
+        }
+    }
+
     /// Quantiles computed with 50-digit arithmetic (mpmath).
     #[test]
     fn quantile_matches_high_precision_references() {
@@ -417,13 +429,7 @@ mod tests {
             (5.0, -2.866_516_129_637_636e-7),
             (10.0, -7.619_853_024_160_526e-24),
         ];
-        for (x, want) in cases {
-            let got = log_cdf(x);
-            assert!(
-                ((got - want) / want).abs() < 1e-13,
-                "log_cdf({x}) = {got}, want {want}"
-            );
-        }
+        assert_relative("log_cdf", log_cdf, &cases, 1e-13);
     }
 
     #[test]
@@ -508,13 +514,7 @@ mod tests {
             (-5.0, 2.866_515_718_791_939e-7),
             (-10.0, 7.619_853_024_160_527e-24),
         ];
-        for (x, want) in cases {
-            let got = cdf(x);
-            assert!(
-                ((got - want) / want).abs() < 1e-14,
-                "cdf({x}) = {got}, want {want}"
-            );
-        }
+        assert_relative("cdf", cdf, &cases, 1e-14);
     }
 
     #[test]

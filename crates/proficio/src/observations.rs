@@ -48,22 +48,12 @@ pub fn validate_observations(
         .enumerate()
         .map(|(i, o)| {
             let place = format!("observations[{i}]");
-            let agent =
-                problem
-                    .agent_by_name(&o.agent)
-                    .ok_or_else(|| InputError::UnknownReference {
-                        place: format!("{place}.agent"),
-                        what: "agent",
-                        name: o.agent.clone(),
-                    })?;
-            let task =
-                problem
-                    .task_by_name(&o.task)
-                    .ok_or_else(|| InputError::UnknownReference {
-                        place: format!("{place}.task"),
-                        what: "task",
-                        name: o.task.clone(),
-                    })?;
+            let agent = problem.agent_by_name(&o.agent).ok_or_else(|| {
+                InputError::unknown_reference(format!("{place}.agent"), "agent", o.agent.clone())
+            })?;
+            let task = problem.task_by_name(&o.task).ok_or_else(|| {
+                InputError::unknown_reference(format!("{place}.task"), "task", o.task.clone())
+            })?;
             if problem.skill(agent, task).is_none() {
                 return Err(InputError::Invalid {
                     place,

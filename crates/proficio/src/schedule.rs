@@ -34,24 +34,22 @@ impl Schedule {
     pub fn from_file(problem: &Problem, file: &ScheduleFile) -> Result<Schedule, InputError> {
         let mut lists = vec![Vec::new(); problem.agents().len()];
         for (agent_name, jobs) in &file.agents.0 {
-            let agent =
-                problem
-                    .agent_by_name(agent_name)
-                    .ok_or_else(|| InputError::UnknownReference {
-                        place: format!("agents.{agent_name}"),
-                        what: "agent",
-                        name: agent_name.clone(),
-                    })?;
+            let agent = problem.agent_by_name(agent_name).ok_or_else(|| {
+                InputError::unknown_reference(
+                    format!("agents.{agent_name}"),
+                    "agent",
+                    agent_name.clone(),
+                )
+            })?;
             let list: &mut Vec<JobId> = &mut lists[agent.index()];
             for (i, job_name) in jobs.iter().enumerate() {
-                let job =
-                    problem
-                        .job_by_name(job_name)
-                        .ok_or_else(|| InputError::UnknownReference {
-                            place: format!("agents.{agent_name}[{i}]"),
-                            what: "job",
-                            name: job_name.clone(),
-                        })?;
+                let job = problem.job_by_name(job_name).ok_or_else(|| {
+                    InputError::unknown_reference(
+                        format!("agents.{agent_name}[{i}]"),
+                        "job",
+                        job_name.clone(),
+                    )
+                })?;
                 list.push(job);
             }
         }
@@ -78,11 +76,11 @@ impl Schedule {
         for (a, list) in lists.iter().enumerate() {
             for (i, &job) in list.iter().enumerate() {
                 if job.index() >= n {
-                    return Err(InputError::UnknownReference {
-                        place: place(a, i),
-                        what: "job",
-                        name: job.to_string(),
-                    });
+                    return Err(InputError::unknown_reference(
+                        place(a, i),
+                        "job",
+                        job.to_string(),
+                    ));
                 }
                 let name = &problem.job(job).name;
                 if assignment[job.index()].0 != u32::MAX {

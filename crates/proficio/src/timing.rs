@@ -120,6 +120,12 @@ struct PlanScratch {
     candidates: Vec<(u32, f64)>,
 }
 
+/// The entries of row `slot` of a compressed list whose rows start at
+/// `starts` (with one more start than rows, the last being the length).
+fn row(starts: &[u32], slot: usize) -> std::ops::Range<usize> {
+    starts[slot] as usize..starts[slot + 1] as usize
+}
+
 impl Plan {
     /// Compiles a schedule of `problem`.
     pub fn new(problem: &Problem, schedule: &Schedule) -> Plan {
@@ -296,11 +302,8 @@ impl Plan {
     /// The precedences into a slot: the slots that must finish first, and the waits.
     #[inline]
     pub fn predecessors(&self, slot: usize) -> (&[u32], &[f64]) {
-        let (lo, hi) = (
-            self.pred_start[slot] as usize,
-            self.pred_start[slot + 1] as usize,
-        );
-        (&self.pred_slot[lo..hi], &self.pred_wait[lo..hi])
+        let range = row(&self.pred_start, slot);
+        (&self.pred_slot[range.clone()], &self.pred_wait[range])
     }
     /// The inputs of a slot's start that can matter, as slots and waits: the
     /// agent's previous job (wait 0) and the precedences, with two reductions
@@ -313,11 +316,8 @@ impl Plan {
     /// an input and its own descendant are as dependent as can be.
     #[inline]
     pub fn inputs(&self, slot: usize) -> (&[u32], &[f64]) {
-        let (lo, hi) = (
-            self.input_start[slot] as usize,
-            self.input_start[slot + 1] as usize,
-        );
-        (&self.input_slot[lo..hi], &self.input_wait[lo..hi])
+        let range = row(&self.input_start, slot);
+        (&self.input_slot[range.clone()], &self.input_wait[range])
     }
 
     /// Computes the pruned inputs of every slot (see [`Plan::inputs`]).
@@ -352,8 +352,7 @@ impl Plan {
             if self.agent_previous[s] != NO_SLOT {
                 candidates.push((self.agent_previous[s], 0.0));
             }
-            let (lo, hi) = (self.pred_start[s] as usize, self.pred_start[s + 1] as usize);
-            for p in lo..hi {
+            for p in row(&self.pred_start, s) {
                 let (slot, wait) = (self.pred_slot[p], self.pred_wait[p]);
                 match candidates.iter_mut().find(|(c, _)| *c == slot) {
                     Some(existing) => existing.1 = existing.1.max(wait),
@@ -444,8 +443,7 @@ impl Plan {
             } else {
                 finish[previous as usize]
             };
-            let (lo, hi) = (self.pred_start[s] as usize, self.pred_start[s + 1] as usize);
-            for p in lo..hi {
+            for p in row(&self.pred_start, s) {
                 let release =
                     precedence_release(finish[self.pred_slot[p] as usize], self.pred_wait[p]);
                 t = t.max(release);

@@ -173,6 +173,16 @@ impl Default for GridConfig {
     }
 }
 
+impl GridConfig {
+    /// The configuration without its memory budget.
+    fn without_budget(&self) -> GridConfig {
+        GridConfig {
+            memory_budget: None,
+            ..*self
+        }
+    }
+}
+
 /// The step that both grid evaluators use for `plan` (see the module documentation).
 pub fn grid_step(plan: &Plan, config: &GridConfig) -> f64 {
     let horizon = horizon(plan);
@@ -797,6 +807,18 @@ impl<'a> Pass<'a> {
         }
     }
 
+    /// A pass at the step of [`budgeted_step`] that refuses to outgrow the
+    /// configuration's memory budget.
+    fn budgeted(
+        plan: &'a Plan,
+        config: &GridConfig,
+        rounding: Rounding,
+    ) -> Result<Pass<'a>, GridError> {
+        let mut pass = Pass::new(plan, budgeted_step(plan, config)?, rounding);
+        pass.budget = config.memory_budget;
+        Ok(pass)
+    }
+
     fn kernel(&self, s: usize) -> Kernel {
         let p = self.plan;
         kernel(
@@ -997,11 +1019,8 @@ fn from_slots(plan: &Plan) -> Vec<bool> {
 /// matters), an optimistic one otherwise. `p_all_met` is not known under the
 /// approximation and is `None`.
 pub fn estimate_quadrature(problem: &Problem, plan: &Plan, config: &GridConfig) -> Estimate {
-    let unlimited = GridConfig {
-        memory_budget: None,
-        ..*config
-    };
-    try_estimate_quadrature(problem, plan, &unlimited).expect("without a budget the grid runs")
+    try_estimate_quadrature(problem, plan, &config.without_budget())
+        .expect("without a budget the grid runs")
 }
 
 /// [`estimate_quadrature`] within the configuration's memory budget: the step
@@ -1011,9 +1030,8 @@ pub fn try_estimate_quadrature(
     plan: &Plan,
     config: &GridConfig,
 ) -> Result<Estimate, GridError> {
-    let h = budgeted_step(plan, config)?;
-    let mut pass = Pass::new(plan, h, Rounding::Nearest);
-    pass.budget = config.memory_budget;
+    let mut pass = Pass::budgeted(plan, config, Rounding::Nearest)?;
+    let h = pass.h;
     let keep = from_slots(plan);
     let (finish, starts) = pass.forward(&keep)?;
     let makespan = pass.makespan(&finish);
@@ -1153,11 +1171,8 @@ fn relative_bound(to: &Dist, low: &Dist, within: f64, h: f64) -> f64 {
 /// is an upper bound of the makespan's mean (up to the mass left out); its sd
 /// is a summary, not a bound.
 pub fn estimate_grid_bound(problem: &Problem, plan: &Plan, config: &GridConfig) -> Estimate {
-    let unlimited = GridConfig {
-        memory_budget: None,
-        ..*config
-    };
-    try_estimate_grid_bound(problem, plan, &unlimited).expect("without a budget the grid runs")
+    try_estimate_grid_bound(problem, plan, &config.without_budget())
+        .expect("without a budget the grid runs")
 }
 
 /// [`estimate_grid_bound`] within the configuration's memory budget (see
@@ -1167,9 +1182,8 @@ pub fn try_estimate_grid_bound(
     plan: &Plan,
     config: &GridConfig,
 ) -> Result<Estimate, GridError> {
-    let h = budgeted_step(plan, config)?;
-    let mut pass = Pass::new(plan, h, Rounding::Up);
-    pass.budget = config.memory_budget;
+    let mut pass = Pass::budgeted(plan, config, Rounding::Up)?;
+    let h = pass.h;
     let none = vec![false; plan.len()];
     let (finish, _) = pass.forward(&none)?;
     let makespan = pass.makespan(&finish);

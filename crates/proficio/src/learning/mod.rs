@@ -144,11 +144,7 @@ pub fn prior_skills_with_transfer(
             .iter()
             .map(|name| {
                 data.tasks.iter().find(|t| t.name == *name).ok_or_else(|| {
-                    InputError::UnknownReference {
-                        place: "--tasks".into(),
-                        what: "task",
-                        name: name.clone(),
-                    }
+                    InputError::unknown_reference("--tasks".into(), "task", name.clone())
                 })
             })
             .collect::<Result<_, _>>()?,

@@ -24,20 +24,17 @@ pub fn unroll(template: &ProblemFile, copies: u32) -> ProblemFile {
             format!("{id}@{k}")
         }
     };
-    let has_successor = |id: &str| template.precedence.iter().any(|p| p.before == id);
-    let has_predecessor = |id: &str| template.precedence.iter().any(|p| p.after == id);
-    let sinks: Vec<&str> = template
-        .jobs
-        .iter()
-        .map(|j| j.id.as_str())
-        .filter(|id| !has_successor(id))
-        .collect();
-    let sources: Vec<&str> = template
-        .jobs
-        .iter()
-        .map(|j| j.id.as_str())
-        .filter(|id| !has_predecessor(id))
-        .collect();
+    // The jobs that no precedence has on the given side.
+    let unconstrained = |side: fn(&PrecedenceEntry) -> &str| -> Vec<&str> {
+        template
+            .jobs
+            .iter()
+            .map(|j| j.id.as_str())
+            .filter(|id| !template.precedence.iter().any(|p| side(p) == *id))
+            .collect()
+    };
+    let sinks = unconstrained(|p| &p.before);
+    let sources = unconstrained(|p| &p.after);
     let mut file = template.clone();
     file.jobs = Vec::with_capacity(template.jobs.len() * copies as usize);
     file.precedence = Vec::new();

@@ -202,6 +202,11 @@ pub fn lambda_scale(makespan: f64) -> f64 {
 mod tests {
     use super::*;
 
+    /// What `strategy` announces in `round` of a five-round session.
+    fn announced(strategy: Strategy, round: u32) -> &'static str {
+        announcement(round, strategy.mode(round, 5).explore)
+    }
+
     #[test]
     fn names_round_trip() {
         for s in Strategy::ALL {
@@ -248,14 +253,8 @@ mod tests {
         );
         // Five rounds: rounds 1 to 3 are the first half.
         assert_eq!(lambdas(Strategy::Annealed), [0.0, 50.0, 50.0, 0.0, 0.0]);
-        assert_eq!(
-            announcement(3, Strategy::Annealed.mode(3, 5).explore),
-            EXPLORING
-        );
-        assert_eq!(
-            announcement(4, Strategy::Annealed.mode(4, 5).explore),
-            EXPLOITING
-        );
+        assert_eq!(announced(Strategy::Annealed, 3), EXPLORING);
+        assert_eq!(announced(Strategy::Annealed, 4), EXPLOITING);
     }
 
     #[test]
@@ -264,14 +263,8 @@ mod tests {
             .map(|r| Strategy::Thompson.mode(r, 5).temperature)
             .collect();
         assert_eq!(t, [1.0, 1.0, 1.0, 0.0]);
-        assert_eq!(
-            announcement(5, Strategy::Thompson.mode(5, 5).explore),
-            EXPLOITING
-        );
-        assert_eq!(
-            announcement(2, Strategy::Thompson.mode(2, 5).explore),
-            EXPLORING
-        );
+        assert_eq!(announced(Strategy::Thompson, 5), EXPLOITING);
+        assert_eq!(announced(Strategy::Thompson, 2), EXPLORING);
         // A two-round session has nothing to sample for after the first.
         assert!(!Strategy::Thompson.mode(2, 2).explore);
     }

@@ -943,15 +943,20 @@ mod tests {
     use crate::generate::generated_problem;
     use crate::search::greedy::earliest_deadline_first;
 
+    /// `problem` under the default objective, nothing pinned.
+    fn unpinned(problem: &Problem) -> SearchProblem<'_> {
+        SearchProblem {
+            problem,
+            objective: Objective::default(),
+            pinned: Vec::new(),
+        }
+    }
+
     #[test]
     fn the_search_never_ends_worse_than_its_start() {
         let problem = generated_problem(30, 3, 4);
         let start = earliest_deadline_first(&problem);
-        let sp = SearchProblem {
-            problem: &problem,
-            objective: Objective::default(),
-            pinned: Vec::new(),
-        };
+        let sp = unpinned(&problem);
         let start_score = Scorer::default().score(&problem, &start, &sp.objective);
         let limits = Limits {
             generations: Some(15),
@@ -1052,11 +1057,7 @@ mod tests {
     fn a_time_limit_shorter_than_one_score_still_returns_the_start() {
         let problem = generated_problem(40, 3, 6);
         let start = earliest_deadline_first(&problem);
-        let sp = SearchProblem {
-            problem: &problem,
-            objective: Objective::default(),
-            pinned: Vec::new(),
-        };
+        let sp = unpinned(&problem);
         let limits = Limits {
             generations: None,
             time: Some(Duration::ZERO),

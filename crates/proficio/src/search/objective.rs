@@ -356,15 +356,20 @@ mod tests {
         .unwrap()
     }
 
+    /// alex: t1, u1; bo: t2, u2; carol: nothing.
+    fn split(p: &Problem) -> Schedule {
+        Schedule::new(
+            p,
+            vec![vec![JobId(0), JobId(2)], vec![JobId(1), JobId(3)], vec![]],
+        )
+        .unwrap()
+    }
+
     #[test]
     fn diversity_matches_a_hand_computation() {
         let p = problem();
         // alex: t1, u1; bo: t2, u2; carol: nothing.
-        let s = Schedule::new(
-            &p,
-            vec![vec![JobId(0), JobId(2)], vec![JobId(1), JobId(3)], vec![]],
-        )
-        .unwrap();
+        let s = split(&p);
         // Task t: r = (2 + 1, 1, 0), mean 4/3: |4/3-3| + |4/3-1| + |4/3-0| = 5/3 + 1/3 + 4/3 = 10/3.
         // Task u (carol unskilled): r = (1, 1), mean 1: 0.
         // z2 = (10/3) / (2 tasks * 3 agents) = 10/18.
@@ -435,11 +440,7 @@ mod tests {
     #[test]
     fn the_objective_adds_lambda_times_diversity() {
         let p = problem();
-        let s = Schedule::new(
-            &p,
-            vec![vec![JobId(0), JobId(2)], vec![JobId(1), JobId(3)], vec![]],
-        )
-        .unwrap();
+        let s = split(&p);
         let mut scorer = Scorer::default();
         let plain = scorer.score(&p, &s, &Objective::default());
         let weighted = scorer.score(

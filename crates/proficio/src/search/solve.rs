@@ -379,6 +379,12 @@ mod tests {
         generated_problem(12, 3, 3)
     }
 
+    /// Solves `problem` from the greedy start, pinning nothing, unobserved.
+    fn solve_from_greedy(problem: &Problem, config: &SolveConfig) -> Solution {
+        let start = start_from(problem, None, &[]).unwrap();
+        solve(problem, config, start, &mut |_| {}).unwrap()
+    }
+
     #[test]
     fn options_out_of_range_are_named() {
         let mut config = SolveConfig::default();
@@ -502,8 +508,7 @@ mod tests {
                 cp_start_jobs: 0,
                 ..SolveConfig::default()
             };
-            let start = start_from(&problem, None, &[]).unwrap();
-            let found = solve(&problem, &config, start, &mut |_| {}).unwrap();
+            let found = solve_from_greedy(&problem, &config);
             assert!(found.cp_start.is_none());
             assert!(
                 found.result.best.score.robust,
@@ -532,13 +537,7 @@ mod tests {
             seed: 1,
             ..SolveConfig::default()
         };
-        let found = solve(
-            &problem,
-            &config,
-            start_from(&problem, None, &[]).unwrap(),
-            &mut |_| {},
-        )
-        .unwrap();
+        let found = solve_from_greedy(&problem, &config);
         let cp = found.cp_start.expect("14 jobs get a CP start");
         assert_eq!(cp.surrogate, Surrogate::Mean);
         assert!(cp.proven);
@@ -549,13 +548,7 @@ mod tests {
             cp_start_jobs: 0,
             ..config
         };
-        let alone = solve(
-            &problem,
-            &off,
-            start_from(&problem, None, &[]).unwrap(),
-            &mut |_| {},
-        )
-        .unwrap();
+        let alone = solve_from_greedy(&problem, &off);
         assert!(alone.cp_start.is_none());
         assert!(alone.result.best.score.z1 >= optimum);
     }
