@@ -139,7 +139,7 @@ fn schedule_rejected_for(
     );
     let evaluate = run_in(
         dir.path(),
-        &["evaluate", "problem.json", BAD_SCHEDULE, "--method", "mean"],
+        &["evaluate", "problem.json", BAD_SCHEDULE, "--method=mean"],
     );
     assert_invalid(case, &evaluate, BAD_SCHEDULE, expected_fragments);
     assert!(
@@ -728,8 +728,7 @@ fn nonexistent_file() {
             "evaluate",
             LEGO_PATH,
             "no-such-schedule.json",
-            "--method",
-            "mean",
+            "--method=mean",
         ],
     );
     assert_invalid(
@@ -782,7 +781,7 @@ fn dash_reads_stdin() {
     );
 
     let output = run_with_stdin(
-        &["evaluate", "-", LEGO_SCHEDULE_PATH, "--method", "mean"],
+        &["evaluate", "-", LEGO_SCHEDULE_PATH, "--method=mean"],
         LEGO.as_bytes(),
     );
     assert_status(&output, 0);
@@ -817,10 +816,8 @@ fn evaluate_zero_samples() {
             "evaluate",
             LEGO_PATH,
             LEGO_SCHEDULE_PATH,
-            "--method",
-            "montecarlo",
-            "--samples",
-            "0",
+            "--method=montecarlo",
+            "--samples=0",
         ],
     );
     assert_invalid("evaluate_zero_samples", &output, "--samples", &["found 0"]);
@@ -830,7 +827,7 @@ fn evaluate_zero_samples() {
 #[test]
 fn generate_zero_jobs() {
     let dir = TempDir::new().unwrap();
-    let output = run_in(dir.path(), &["generate", "--jobs", "0"]);
+    let output = run_in(dir.path(), &["generate", "--jobs=0"]);
     assert_invalid("generate_zero_jobs", &output, "--jobs", &["at least 1"]);
     assert!(output.stdout.is_empty(), "{}", describe(&output));
 }
@@ -838,7 +835,7 @@ fn generate_zero_jobs() {
 #[test]
 fn generate_zero_agents() {
     let dir = TempDir::new().unwrap();
-    let output = run_in(dir.path(), &["generate", "--agents", "0"]);
+    let output = run_in(dir.path(), &["generate", "--agents=0"]);
     assert_invalid("generate_zero_agents", &output, "--agents", &["at least 1"]);
 }
 
@@ -873,14 +870,8 @@ fn unknown_flag_exits_two() {
         &["--frobnicate"],
         &["validate", "--frobnicate", LEGO_PATH],
         &["evaluate", LEGO_PATH, LEGO_SCHEDULE_PATH, "--frobnicate"],
-        &[
-            "evaluate",
-            LEGO_PATH,
-            LEGO_SCHEDULE_PATH,
-            "--method",
-            "guess",
-        ],
-        &["generate", "--jobs", "many"],
+        &["evaluate", LEGO_PATH, LEGO_SCHEDULE_PATH, "--method=guess"],
+        &["generate", "--jobs=many"],
     ];
     for args in commands {
         let output = run_in(dir.path(), args);
@@ -904,7 +895,7 @@ fn no_subcommand_exits_two() {
 
 fn generate(seed: u64) -> Output {
     let output = proficio()
-        .args(["generate", "--jobs", "100", "--agents", "3", "--seed"])
+        .args(["generate", "--jobs=100", "--agents=3", "--seed"])
         .arg(seed.to_string())
         .output()
         .expect("the binary runs");
@@ -959,14 +950,7 @@ fn evaluate(args: &[&str], threads: Option<&str>) -> Output {
     output
 }
 
-const MONTECARLO: [&str; 6] = [
-    "--method",
-    "montecarlo",
-    "--samples",
-    "20000",
-    "--seed",
-    "3",
-];
+const MONTECARLO: [&str; 3] = ["--method=montecarlo", "--samples=20000", "--seed=3"];
 
 #[test]
 fn evaluate_montecarlo_output_has_the_format_fields() {
@@ -1009,13 +993,13 @@ fn evaluate_montecarlo_is_deterministic_across_runs_and_threads() {
     assert_eq!(stdout(&one), stdout(&two));
     assert_eq!(stdout(&one), stdout(&first));
     let mut other_seed = MONTECARLO;
-    other_seed[5] = "4";
+    other_seed[2] = "--seed=4";
     assert_ne!(stdout(&evaluate(&other_seed, None)), stdout(&first));
 }
 
 #[test]
 fn evaluate_mean_has_no_spread() {
-    let value = parse_json(&evaluate(&["--method", "mean"], None));
+    let value = parse_json(&evaluate(&["--method=mean"], None));
     assert_eq!(value["method"], json!("mean"), "{value:#}");
     let mean = number(&value, "/makespan/mean");
     assert!(mean > 0.0, "{value:#}");
@@ -1039,7 +1023,7 @@ fn show_names_every_job_and_agent() {
     let dir = TempDir::new().unwrap();
     let output = run_in(
         dir.path(),
-        &["show", LEGO_PATH, LEGO_SCHEDULE_PATH, "--samples", "1000"],
+        &["show", LEGO_PATH, LEGO_SCHEDULE_PATH, "--samples=1000"],
     );
     assert_status(&output, 0);
     let out = stdout(&output);
@@ -1083,9 +1067,9 @@ fn largest_practice_does_not_panic() {
     );
     assert_status(&run_in(dir.path(), &["validate", "p.json", "s.json"]), 0);
     for args in [
-        &["evaluate", "p.json", "s.json", "--method", "mean"][..],
-        &["evaluate", "p.json", "s.json", "--samples", "100"][..],
-        &["show", "p.json", "s.json", "--samples", "100"][..],
+        &["evaluate", "p.json", "s.json", "--method=mean"][..],
+        &["evaluate", "p.json", "s.json", "--samples=100"][..],
+        &["show", "p.json", "s.json", "--samples=100"][..],
     ] {
         let output = run_in(dir.path(), args);
         assert!(
@@ -1100,7 +1084,7 @@ fn largest_practice_does_not_panic() {
 #[test]
 fn closed_stdout_pipe_is_not_a_panic() {
     let mut child = proficio()
-        .args(["generate", "--jobs", "5000", "--seed", "1"])
+        .args(["generate", "--jobs=5000", "--seed=1"])
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -1146,8 +1130,7 @@ fn evaluate_accepts_every_method_and_allocation() {
                     method,
                     "--risk-allocation",
                     allocation,
-                    "--samples",
-                    "20000",
+                    "--samples=20000",
                 ],
             );
             assert_status(&output, 0);
@@ -1197,8 +1180,7 @@ fn a_bad_grid_step_is_refused() {
             "evaluate",
             LEGO_PATH,
             LEGO_SCHEDULE_PATH,
-            "--method",
-            "quadrature",
+            "--method=quadrature",
             "--grid-step=0",
         ],
     );
@@ -1217,14 +1199,10 @@ fn experiment_bound_writes_a_report() {
             "bound",
             "--out",
             out.to_str().unwrap(),
-            "--problems",
-            "2",
-            "--sizes",
-            "8,12",
-            "--samples",
-            "2000",
-            "--timing-ms",
-            "1",
+            "--problems=2",
+            "--sizes=8,12",
+            "--samples=2000",
+            "--timing-ms=1",
         ],
     );
     assert_status(&output, 0);
@@ -1275,11 +1253,7 @@ fn evaluated_at(dir: &TempDir, risk: f64, args: &[&str]) -> Value {
 #[test]
 fn bound_reports_a_bound_of_the_makespan_mean_at_every_risk() {
     let dir = TempDir::new().unwrap();
-    let mc = evaluated_at(
-        &dir,
-        0.05,
-        &["--method", "montecarlo", "--samples", "200000"],
-    );
+    let mc = evaluated_at(&dir, 0.05, &["--method=montecarlo", "--samples=200000"]);
     let (mc_mean, se) = (
         number(&mc, "/makespan/mean"),
         number(&mc, "/makespan/mean_se"),
@@ -1309,11 +1283,7 @@ fn bound_reports_a_bound_of_the_makespan_mean_at_every_risk() {
 #[test]
 fn montecarlo_beyond_its_resolution_says_so() {
     let dir = TempDir::new().unwrap();
-    let output = evaluate_at(
-        &dir,
-        1e-12,
-        &["--method", "montecarlo", "--samples", "20000"],
-    );
+    let output = evaluate_at(&dir, 1e-12, &["--method=montecarlo", "--samples=20000"]);
     assert_status(&output, 0);
     let value = parse_json(&output);
     assert!(value["makespan"]["quantile"].is_null(), "{value:#}");

@@ -26,14 +26,7 @@ fn prior_gives_a_skill_per_task_with_its_learning_state() {
     let dir = TempDir::new().unwrap();
     let out = succeeds(
         dir.path(),
-        &[
-            "prior",
-            &pilot(),
-            "--agent",
-            "newcomer",
-            "--bootstrap",
-            "10",
-        ],
+        &["prior", &pilot(), "--agent=newcomer", "--bootstrap=10"],
     );
     let skills = out["skills"].as_array().unwrap();
     assert_eq!(skills.len(), 6);
@@ -59,14 +52,7 @@ fn prior_gives_a_skill_per_task_with_its_learning_state() {
         assert!((0.0..1.0).contains(&s.as_f64().unwrap()), "{share:?}");
     }
     let pilot = pilot();
-    let two_tasks = [
-        "prior",
-        &pilot,
-        "--agent",
-        "n",
-        "--tasks",
-        "build-car,build-boat",
-    ];
+    let two_tasks = ["prior", &pilot, "--agent=n", "--tasks=build-car,build-boat"];
     let one = succeeds(dir.path(), &two_tasks);
     let tasks: Vec<&str> = one["skills"]
         .as_array()
@@ -117,7 +103,7 @@ fn prior_estimates_transfer_across_tasks_from_the_order_of_the_rows() {
     let dir = TempDir::new().unwrap();
     let d = dir.path();
     let file = write(d, "interleaved.csv", &interleaved_population(0.5, 24, 6, 3));
-    let output = proficio(d, &["prior", &file, "--agent", "n", "--bootstrap", "5"]);
+    let output = proficio(d, &["prior", &file, "--agent=n", "--bootstrap=5"]);
     assert_eq!(output.status.code(), Some(0), "{}", describe(&output));
     let out: Value = serde_json::from_slice(&output.stdout).unwrap();
     let transfer = &out["transfer"];
@@ -152,7 +138,7 @@ fn prior_estimates_transfer_across_tasks_from_the_order_of_the_rows() {
     assert_eq!(check.status.code(), Some(0), "{}", describe(&check));
 
     // The pilot's people did the tasks in the same blocks: not identified.
-    let output = proficio(d, &["prior", &pilot(), "--agent", "n", "--bootstrap", "2"]);
+    let output = proficio(d, &["prior", &pilot(), "--agent=n", "--bootstrap=2"]);
     assert_eq!(output.status.code(), Some(0), "{}", describe(&output));
     let out: Value = serde_json::from_slice(&output.stdout).unwrap();
     assert_eq!(
@@ -211,7 +197,7 @@ fn bad_population_files_name_the_row() {
         let file = write(d, "bad-population.csv", &text);
         fails(
             d,
-            &["prior", &file, "--agent", "n"],
+            &["prior", &file, "--agent=n"],
             &["bad-population.csv", expected],
         );
     }
@@ -224,21 +210,21 @@ fn bad_population_files_name_the_row() {
     let file = write(d, "bad-population.csv", &huge);
     fails(
         d,
-        &["prior", &file, "--agent", "n", "--bootstrap", "2"],
+        &["prior", &file, "--agent=n", "--bootstrap=2"],
         &["bad-population.csv", "task `weld`", "too large"],
     );
     let file = write(d, "population.csv", &good);
     // One task: no person effect.
-    let one = succeeds(d, &["prior", &file, "--agent", "n", "--bootstrap", "2"]);
+    let one = succeeds(d, &["prior", &file, "--agent=n", "--bootstrap=2"]);
     assert!(one.get("person_effect").is_none(), "{one}");
     fails(
         d,
-        &["prior", &file, "--agent", "n", "--tasks", "paint"],
+        &["prior", &file, "--agent=n", "--tasks=paint"],
         &["unknown task `paint`"],
     );
     fails(
         d,
-        &["prior", "missing.csv", "--agent", "n"],
+        &["prior", "missing.csv", "--agent=n"],
         &["missing.csv", "cannot read"],
     );
 }
@@ -274,10 +260,7 @@ fn the_readme_update_example_works() {
 fn a_prior_skill_goes_through_update() {
     let dir = TempDir::new().unwrap();
     let d = dir.path();
-    let prior = succeeds(
-        d,
-        &["prior", &pilot(), "--agent", "alex", "--bootstrap", "5"],
-    );
+    let prior = succeeds(d, &["prior", &pilot(), "--agent=alex", "--bootstrap=5"]);
     let mut problem: Value =
         serde_json::from_str(&std::fs::read_to_string(example("lego-cell.json")).unwrap()).unwrap();
     // Alex's skills are replaced by the population's.
@@ -376,14 +359,10 @@ fn a_small_learning_experiment_writes_its_report() {
             "learning",
             "--out",
             out.to_str().unwrap(),
-            "--instances",
-            "3",
-            "--population",
-            "8",
-            "--iterations",
-            "6",
-            "--bootstrap",
-            "5",
+            "--instances=3",
+            "--population=8",
+            "--iterations=6",
+            "--bootstrap=5",
         ],
     );
     assert_eq!(output.status.code(), Some(0), "{}", describe(&output));
@@ -410,8 +389,7 @@ fn a_small_learning_experiment_writes_its_report() {
             "learning",
             "--out",
             out.to_str().unwrap(),
-            "--instances",
-            "1",
+            "--instances=1",
         ],
         &["--instances"],
     );

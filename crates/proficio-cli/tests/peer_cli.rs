@@ -56,7 +56,7 @@ fn a_missing_interpreter_is_an_error_that_names_the_command() {
 fn peer_options_out_of_range_are_refused() {
     let dir = TempDir::new().unwrap();
     for extra in [
-        &["--peer-time-scale", "0"][..],
+        &["--peer-time-scale=0"][..],
         &["--peer-problems", "0"][..],
         &["--peer-workers", "0"][..],
     ] {
@@ -96,8 +96,7 @@ fn one_peer_problem(dir: &Path, peer: &str) -> Output {
         "--peer-only",
         "--peer-problems",
         "1",
-        "--peer-time-scale",
-        "0.01",
+        "--peer-time-scale=0.01",
     ];
     experiment(dir, &flags, Some(&python))
 }

@@ -29,12 +29,9 @@ fn new_session(dir: &Path, strategy: &str) -> Value {
             LEGO_PATH,
             "--strategy",
             strategy,
-            "--rounds",
-            "3",
-            "--generations",
-            "40",
-            "--name",
-            "test",
+            "--rounds=3",
+            "--generations=40",
+            "--name=test",
         ],
     ));
     std::fs::write(dir.join("session.json"), &out).unwrap();
@@ -192,14 +189,10 @@ fn simulate_is_reproducible_and_prints_the_trace() {
     let args = [
         "simulate",
         LEGO_PATH,
-        "--strategy",
-        "thompson",
-        "--rounds",
-        "3",
-        "--seed",
-        "4",
-        "--generations",
-        "40",
+        "--strategy=thompson",
+        "--rounds=3",
+        "--seed=4",
+        "--generations=40",
         "--json",
     ];
     let a = ok(&run_in(dir.path(), &args));

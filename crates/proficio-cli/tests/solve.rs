@@ -35,15 +35,7 @@ fn solve_prints_a_valid_schedule_and_a_summary() {
     let dir = TempDir::new().unwrap();
     let output = run(
         dir.path(),
-        &[
-            "solve",
-            LEGO,
-            "--generations",
-            "20",
-            "--seed",
-            "4",
-            "--quiet",
-        ],
+        &["solve", LEGO, "--generations=20", "--seed=4", "--quiet"],
         None,
     );
     check(&output, 0);
@@ -73,9 +65,7 @@ fn a_20000_job_problem_gets_a_schedule_within_a_short_time_limit() {
     let dir = TempDir::new().unwrap();
     let generated = run(
         dir.path(),
-        &[
-            "generate", "--jobs", "20000", "--agents", "20", "--seed", "2",
-        ],
+        &["generate", "--jobs=20000", "--agents=20", "--seed=2"],
         None,
     );
     check(&generated, 0);
@@ -111,13 +101,10 @@ fn the_same_seed_gives_the_same_schedule_on_one_or_two_threads() {
     let args = [
         "solve",
         LEGO,
-        "--generations",
-        "15",
-        "--seed",
-        "9",
+        "--generations=15",
+        "--seed=9",
         "--quiet",
-        "--lambda",
-        "5",
+        "--lambda=5",
     ];
     let one = run(dir.path(), &args, Some("1"));
     let two = run(dir.path(), &args, Some("2"));
@@ -134,8 +121,7 @@ fn the_search_is_no_worse_than_the_bundled_schedule() {
         &[
             "solve",
             LEGO,
-            "--generations",
-            "40",
+            "--generations=40",
             "--quiet",
             "--start",
             LEGO_SCHEDULE,
@@ -166,8 +152,7 @@ fn pinned_jobs_stay_at_the_head_of_their_agent() {
             LEGO_SCHEDULE,
             "--pin",
             "build-plane#1",
-            "--generations",
-            "30",
+            "--generations=30",
             "--quiet",
         ],
         None,
@@ -199,8 +184,7 @@ fn an_impossible_deadline_ends_with_an_explanation_and_the_best_schedule() {
         &[
             "solve",
             path.to_str().unwrap(),
-            "--generations",
-            "10",
+            "--generations=10",
             "--quiet",
         ],
         None,
@@ -221,7 +205,7 @@ fn bad_flags_are_refused_with_status_2() {
         &["solve", LEGO, "--pin", "build-car#1"][..],
         &["solve", LEGO, "--lambda=-1"][..],
         &["solve", LEGO, "--time-limit", "0"][..],
-        &["solve", LEGO, "--population", "0"][..],
+        &["solve", LEGO, "--population=0"][..],
         &[
             "solve",
             LEGO,
