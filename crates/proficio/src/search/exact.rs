@@ -772,8 +772,7 @@ pub fn milp(problem: &Problem, time_limit: Duration) -> Result<MilpOutcome, Exac
         Solved::Found {
             optimal,
             makespan,
-            start,
-            agent,
+            lists,
         } => {
             if optimal {
                 let bound = if integral {
@@ -783,7 +782,7 @@ pub fn milp(problem: &Problem, time_limit: Duration) -> Result<MilpOutcome, Exac
                 };
                 lower = lower.max(bound);
             }
-            let candidate = Schedule::new(problem, to_lists(&orders(&inst, &agent, &start)))
+            let candidate = Schedule::new(problem, lists)
                 .ok()
                 .and_then(|s| Incumbent::of(problem, s))
                 .map(polish);
@@ -823,10 +822,8 @@ pub fn milp(problem: &Problem, time_limit: Duration) -> Result<MilpOutcome, Exac
         Solved::Found {
             optimal,
             makespan,
-            start,
-            agent,
+            lists,
         } => {
-            let lists = to_lists(&orders(&inst, &agent, &start));
             let found = verified(problem, lists, makespan, optimal)?;
             if optimal {
                 return Ok(MilpOutcome::Optimal(found));
@@ -987,8 +984,8 @@ enum Solved {
         /// Proven optimal (or within a gap below 1 of an integral optimum).
         optimal: bool,
         makespan: f64,
-        start: Vec<f64>,
-        agent: Vec<usize>,
+        /// Each agent's jobs, in the order of their starts in the solution.
+        lists: Vec<Vec<JobId>>,
     },
     Infeasible,
     OutOfTime,
@@ -1229,7 +1226,7 @@ fn solve_model(
         SolutionStatus::GapLimit => integral,
         _ => false,
     };
-    let agent = (0..n)
+    let agent: Vec<usize> = (0..n)
         .map(|j| {
             let k = (0..x[j].len())
                 .max_by(|&p, &q| solution.value(x[j][p]).total_cmp(&solution.value(x[j][q])))
@@ -1237,10 +1234,10 @@ fn solve_model(
             inst.agents_of[j][k]
         })
         .collect();
+    let start: Vec<f64> = start.iter().map(|&v| solution.value(v)).collect();
     Ok(Solved::Found {
         optimal,
         makespan: solution.value(c),
-        start: start.iter().map(|&v| solution.value(v)).collect(),
-        agent,
+        lists: to_lists(&self::orders(inst, &agent, &start)),
     })
 }
