@@ -1280,14 +1280,18 @@ mod tests {
         }
     }
 
+    /// Durations `(mean, sd, min, max)` for the kernels' rounding: unclamped,
+    /// clamped on both sides within a few cells, and without noise.
+    const KERNEL_DURATIONS: &[(f64, f64, f64, f64)] = &[
+        (100.0, 10.0, 0.0, f64::INFINITY),
+        (100.0, 10.0, 95.0, 104.3),
+        (42.3, 0.0, 0.0, f64::INFINITY),
+    ];
+
     #[test]
     fn grid_kernels_round_in_their_direction() {
         let h = 0.37;
-        for &(m, s, lo, hi) in &[
-            (100.0, 10.0, 0.0, f64::INFINITY),
-            (100.0, 10.0, 95.0, 104.3),
-            (42.3, 0.0, 0.0, f64::INFINITY),
-        ] {
+        for &(m, s, lo, hi) in KERNEL_DURATIONS {
             let up = kernel(m, s, lo, hi, h, Rounding::Up);
             let down = kernel(m, s, lo, hi, h, Rounding::Down);
             for i in -400..400 {
@@ -1302,11 +1306,7 @@ mod tests {
     #[test]
     fn the_nearest_grid_kernel_keeps_the_clamped_mean() {
         let h = 0.37;
-        for &(m, s, lo, hi) in &[
-            (100.0, 10.0, 0.0, f64::INFINITY),
-            (100.0, 10.0, 95.0, 104.3),
-            (42.3, 0.0, 0.0, f64::INFINITY),
-        ] {
+        for &(m, s, lo, hi) in KERNEL_DURATIONS {
             let k = kernel(m, s, lo, hi, h, Rounding::Nearest);
             let want = crate::normal::clamped_mean(m, s, lo, hi);
             // O(h^2) at the clamps' cell edges, exact inside.
