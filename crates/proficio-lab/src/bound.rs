@@ -252,16 +252,6 @@ fn pct(x: f64) -> String {
     format!("{:+.2}%", 100.0 * x)
 }
 
-/// Rejects a sample count that is zero or absurdly large.
-fn check_samples(samples: usize) -> Result<(), LabError> {
-    if samples == 0 || samples > 100_000_000 {
-        return Err(LabError::Usage(format!(
-            "--samples must lie in [1, 100000000], found {samples}"
-        )));
-    }
-    Ok(())
-}
-
 /// Runs the experiment and writes the report.
 pub fn run(settings: &BoundExperiment, progress: &dyn Progress) -> Result<(), LabError> {
     if settings.problems == 0 || settings.sizes.is_empty() || settings.sizes.contains(&0) {
@@ -269,7 +259,8 @@ pub fn run(settings: &BoundExperiment, progress: &dyn Progress) -> Result<(), La
             "--problems and every --sizes entry must be at least 1".into(),
         ));
     }
-    check_samples(settings.samples)?;
+    proficio::online::limits::check_samples(settings.samples, false)
+        .map_err(|e| LabError::Usage(e.message(&e.flag())))?;
     prepare_out(&settings.out)?;
     let total = (settings.problems * settings.sizes.len()) as u64;
     progress.begin(total, "problems");

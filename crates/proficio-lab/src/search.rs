@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use proficio::generate::{GeneratorConfig, generate};
+use proficio::generate::generated_problem;
 use proficio::search::evolution::SearchResult;
 use proficio::search::greedy::earliest_deadline_first;
 use proficio::search::objective::{Objective, Scorer};
@@ -133,13 +133,7 @@ fn one(
     index: usize,
 ) -> Result<Run, LabError> {
     let seed = settings.seed * 7_919 + (jobs as u64) * 101 + index as u64;
-    let config = GeneratorConfig {
-        jobs,
-        agents,
-        ..GeneratorConfig::default()
-    };
-    let problem = Problem::from_file(generate(&config, seed).expect("valid configuration"))
-        .expect("generated problems are valid");
+    let problem = generated_problem(jobs, agents, seed);
     let start = earliest_deadline_first(&problem);
     let start_score = Scorer::default().score(&problem, &start, &Objective::default());
     let limit = Duration::from_secs_f64(settings.time_limit);

@@ -327,12 +327,7 @@ fn estimator_of(name: &str) -> PyResult<Estimator> {
 }
 
 fn check_samples(samples: usize) -> PyResult<()> {
-    if samples == 0 || samples > 100_000_000 {
-        return Err(input_error(format!(
-            "samples must lie in [1, 100000000], found {samples}"
-        )));
-    }
-    Ok(())
+    proficio::online::limits::check_samples(samples, false).map_err(setting_error)
 }
 
 /// Evaluates `schedule` on `problem` as `proficio evaluate` does and returns its

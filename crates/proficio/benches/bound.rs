@@ -5,18 +5,12 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use proficio::evaluators::bound::{BoundConfig, BoundWorkspace};
-use proficio::generate::{GeneratorConfig, generate};
+use proficio::generate::generated_problem;
 use proficio::search::greedy::earliest_deadline_first;
 use proficio::{Plan, Problem};
 
 fn plan(jobs: usize, agents: usize, seed: u64) -> (Problem, Plan) {
-    let config = GeneratorConfig {
-        jobs,
-        agents,
-        ..GeneratorConfig::default()
-    };
-    let problem = Problem::from_file(generate(&config, seed).expect("valid configuration"))
-        .expect("generated problems are valid");
+    let problem = generated_problem(jobs, agents, seed);
     let schedule = earliest_deadline_first(&problem);
     let plan = Plan::new(&problem, &schedule);
     (problem, plan)

@@ -341,9 +341,13 @@ pub fn generate(config: &GeneratorConfig, seed: u64) -> Result<ProblemFile, Gene
 }
 
 /// A generated problem of `jobs` jobs and `agents` agents with the default
-/// settings otherwise: the library's unit tests' common fixture.
-#[cfg(test)]
-pub(crate) fn generated_problem(jobs: usize, agents: usize, seed: u64) -> crate::model::Problem {
+/// settings otherwise, validated: the fixture of the experiments, the
+/// benchmarks and the tests.
+///
+/// # Panics
+///
+/// If `jobs` or `agents` is 0 (out of the generator's range).
+pub fn generated_problem(jobs: usize, agents: usize, seed: u64) -> crate::model::Problem {
     let config = GeneratorConfig {
         jobs,
         agents,

@@ -26,13 +26,7 @@ pub fn print_json<T: serde::Serialize>(value: &T) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Rejects a sample count that is zero or absurdly large.
+/// Rejects a sample count out of the library's limits, named as its flag.
 pub fn check_samples(samples: usize, allow_zero: bool) -> Result<(), Failure> {
-    if (samples == 0 && !allow_zero) || samples > 100_000_000 {
-        return Err(Failure::Usage(format!(
-            "--samples must lie in [{}, 100000000], found {samples}",
-            if allow_zero { 0 } else { 1 }
-        )));
-    }
-    Ok(())
+    proficio::online::limits::check_samples(samples, allow_zero).map_err(session::usage)
 }

@@ -1,4 +1,5 @@
-//! The limits of a session's and a simulated team's settings, written once.
+//! The limits of the settings front ends take from their users (a session's,
+//! a simulated team's, a Monte Carlo sample count), written once.
 //!
 //! The command line, the console and the Python package each take these
 //! settings from their users, each spelled its own way (`--time-limit`, the
@@ -20,6 +21,10 @@ pub const MAX_ROUNDS: u32 = 100;
 /// The most generations of each round's search: about a minute of search per
 /// round on the bundled cell, where the default is 60.
 pub const MAX_GENERATIONS: usize = 10_000;
+
+/// The most Monte Carlo samples an evaluation may draw: beyond it a run
+/// takes minutes and the standard errors no longer move.
+pub const MAX_SAMPLES: usize = 100_000_000;
 
 /// A setting outside its limits.
 #[derive(Clone, Debug, PartialEq)]
@@ -154,6 +159,12 @@ impl TeamConfig {
     }
 }
 
+/// Checks a Monte Carlo sample count: 1 to [`MAX_SAMPLES`], or from 0 where
+/// no samples is a choice (`show`, which then skips Monte Carlo).
+pub fn check_samples(samples: usize, allow_zero: bool) -> Result<(), SettingError> {
+    within("samples", samples, usize::from(!allow_zero), MAX_SAMPLES)
+}
+
 /// Checks the transfer share the scheduler's model is told (`model_transfer`).
 pub fn check_model_transfer(transfer: f64) -> Result<(), SettingError> {
     share("model_transfer", transfer)
@@ -217,5 +228,17 @@ mod tests {
         team.spread = f64::INFINITY;
         assert_eq!(team.check().unwrap_err().setting, "spread");
         assert!(check_model_transfer(0.5).is_ok() && check_model_transfer(2.0).is_err());
+        let error = check_samples(0, false).unwrap_err();
+        assert_eq!(
+            error.message(&error.flag()),
+            "--samples must lie in [1, 100000000], found 0"
+        );
+        assert!(check_samples(0, true).is_ok() && check_samples(MAX_SAMPLES, false).is_ok());
+        assert_eq!(
+            check_samples(MAX_SAMPLES + 1, true)
+                .unwrap_err()
+                .to_string(),
+            "samples must lie in [0, 100000000], found 100000001"
+        );
     }
 }

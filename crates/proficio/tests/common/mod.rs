@@ -4,7 +4,6 @@
 #![allow(dead_code)]
 
 use proficio::evaluation::Estimate;
-use proficio::generate::{GeneratorConfig, generate};
 use proficio::normal::{cdf, pdf};
 use proficio::{Plan, Problem, Schedule};
 
@@ -29,13 +28,7 @@ pub fn quantile_at(estimate: &Estimate, p: f64) -> f64 {
 /// A generated problem of `jobs` jobs on 3 agents, the generator's defaults
 /// otherwise.
 pub fn generated_problem(jobs: usize, seed: u64) -> Problem {
-    let config = GeneratorConfig {
-        jobs,
-        agents: 3,
-        ..Default::default()
-    };
-    Problem::from_file(generate(&config, seed).expect("valid config"))
-        .expect("a generated problem is valid")
+    proficio::generate::generated_problem(jobs, 3, seed)
 }
 
 /// A problem of two people, ann and bob, and a robot, robo, with the given
