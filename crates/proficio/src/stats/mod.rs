@@ -40,6 +40,13 @@ use thiserror::Error;
 
 use crate::normal;
 
+mod anova;
+
+pub use anova::{
+    Friedman, Levene, OneWayAnova, TukeyPair, beta_inc, f_sf, friedman, levene, one_way_anova,
+    studentized_range_cdf, studentized_range_quantile, t_sf_two_sided, tukey_hsd,
+};
+
 /// Why a test cannot be computed on the values given.
 #[derive(Clone, Debug, PartialEq, Error)]
 #[non_exhaustive]
@@ -97,6 +104,38 @@ pub enum StatsError {
     AllEqual {
         /// The test.
         test: &'static str,
+    },
+    /// Inputs that must have one length do not.
+    #[error("{test}: {what} has {found} values, expected {expected}")]
+    LengthMismatch {
+        /// The test.
+        test: &'static str,
+        /// The input that disagrees.
+        what: &'static str,
+        /// The length the others give.
+        expected: usize,
+        /// Its length.
+        found: usize,
+    },
+    /// A design matrix whose columns are not linearly independent.
+    #[error(
+        "{test}: column {column} of the design matrix is a linear combination of the columns before it"
+    )]
+    RankDeficient {
+        /// The model.
+        test: &'static str,
+        /// The first such column (from 0).
+        column: usize,
+    },
+    /// A parameter outside its range.
+    #[error("{test}: {what} is out of range ({value})")]
+    OutOfRange {
+        /// The test.
+        test: &'static str,
+        /// The parameter.
+        what: &'static str,
+        /// Its value.
+        value: f64,
     },
 }
 
