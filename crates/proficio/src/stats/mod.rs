@@ -41,11 +41,13 @@ use thiserror::Error;
 use crate::normal;
 
 mod anova;
+mod mixed;
 
 pub use anova::{
     Friedman, Levene, OneWayAnova, TukeyPair, beta_inc, f_sf, friedman, levene, one_way_anova,
     studentized_range_cdf, studentized_range_quantile, t_sf_two_sided, tukey_hsd,
 };
+pub use mixed::{FTest, MixedFit, random_intercept_reml};
 
 /// Why a test cannot be computed on the values given.
 #[derive(Clone, Debug, PartialEq, Error)]
