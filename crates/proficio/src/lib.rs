@@ -15,7 +15,8 @@
 //! - [`online`]: the rounds loop ([`online::Session`]), exploration strategies and a
 //!   simulated team.
 //! - [`benchmarks`]: deterministic problems shaped like the public human-robot benchmarks.
-//! - [`stats`]: the statistical tests (Shapiro-Wilk, Kruskal-Wallis, Dunn, Wilcoxon).
+//! - [`stats`]: the statistical tests (Shapiro-Wilk, Kruskal-Wallis, Dunn, Wilcoxon, the
+//!   analysis of variance, Levene, Tukey's HSD, Friedman) and the random-intercept mixed model.
 //! - [`study`]: recorded study data (CSV) and the makespan-improvement analysis.
 //!
 //! ```

@@ -39,7 +39,7 @@ use std::sync::OnceLock;
 
 use serde::Serialize;
 
-use super::{StatsError, check_finite, chi_squared_sf, mean, median, mid_ranks};
+use super::{StatsError, check_finite, chi_squared_sf, grouped_values, mean, median, mid_ranks};
 use crate::normal;
 
 // ---------------------------------------------------------------------------
@@ -229,18 +229,7 @@ pub struct OneWayAnova {
 /// The groups' checks common to the tests of group means: at least two groups,
 /// none empty, every value finite, and more values than groups.
 fn check_groups(test: &'static str, groups: &[&[f64]]) -> Result<(), StatsError> {
-    if groups.len() < 2 {
-        return Err(StatsError::TooFewGroups {
-            test,
-            needed: 2,
-            found: groups.len(),
-        });
-    }
-    if let Some(group) = groups.iter().position(|g| g.is_empty()) {
-        return Err(StatsError::EmptyGroup { test, group });
-    }
-    let all: Vec<f64> = groups.iter().flat_map(|g| g.iter().copied()).collect();
-    check_finite(test, &all)?;
+    let all = grouped_values(test, groups)?;
     if all.len() <= groups.len() {
         return Err(StatsError::TooFew {
             test,
@@ -716,20 +705,8 @@ pub fn friedman(blocks: &[&[f64]]) -> Result<Friedman, StatsError> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::check::{close, close_rel};
     use super::*;
-
-    /// `|actual - expected| <= tolerance`, with a message.
-    fn close(actual: f64, expected: f64, tolerance: f64, what: &str) {
-        assert!(
-            (actual - expected).abs() <= tolerance,
-            "{what}: {actual} is not within {tolerance} of {expected}"
-        );
-    }
-
-    /// Relative closeness.
-    fn close_rel(actual: f64, expected: f64, relative: f64, what: &str) {
-        close(actual, expected, relative * expected.abs(), what);
-    }
 
     // R's `PlantGrowth` data set: dried weight of plants under a control and
     // two treatments, as printed by R (datasets package).

@@ -801,20 +801,8 @@ impl MixedFit {
 
 #[cfg(test)]
 mod tests {
+    use super::super::check::{close, close_rel};
     use super::*;
-
-    /// `|actual - expected| <= tolerance`, with a message.
-    fn close(actual: f64, expected: f64, tolerance: f64, what: &str) {
-        assert!(
-            (actual - expected).abs() <= tolerance,
-            "{what}: {actual} is not within {tolerance} of {expected}"
-        );
-    }
-
-    /// Relative closeness.
-    fn close_rel(actual: f64, expected: f64, relative: f64, what: &str) {
-        close(actual, expected, relative * expected.abs(), what);
-    }
 
     /// lme4's `sleepstudy`: reaction time (ms) of 18 subjects (308 to 372, in
     /// R's order) on days 0 to 9 of sleep deprivation, one row per subject.

@@ -1,6 +1,7 @@
 //! The statistical tests of the experiments and of the study analysis, in one
 //! place: Shapiro-Wilk, Kruskal-Wallis, Dunn with Holm's adjustment, the
-//! Wilcoxon signed-rank test, and the special functions behind them.
+//! Wilcoxon signed-rank test, the comparisons of means and the mixed model of
+//! the questionnaire analysis, and the special functions behind them.
 //!
 //! Written here rather than taken from a crate: no maintained Rust crate offers
 //! Shapiro-Wilk with Royston's (1995) p-values, Kruskal-Wallis with the tie
@@ -19,6 +20,17 @@
 //! - [`wilcoxon_signed_rank`]: the paired test of the learning experiment.
 //! - [`chi_squared_sf`] and [`gamma_q`]: the regularized upper incomplete gamma
 //!   function, by its series and its continued fraction (1e-14 to 1e-13 relative).
+//!
+//! Two submodules, re-exported here, hold the questionnaire analysis' tests:
+//!
+//! - `anova`: [`one_way_anova`], [`levene`] (Brown-Forsythe), [`tukey_hsd`]
+//!   with the studentized range ([`studentized_range_cdf`],
+//!   [`studentized_range_quantile`]), [`friedman`], and the incomplete beta
+//!   function [`beta_inc`] with the F and t tails [`f_sf`] and
+//!   [`t_sf_two_sided`].
+//! - `mixed`: [`random_intercept_reml`], the linear mixed model with one random
+//!   intercept per group fitted by REML, and [`MixedFit::f_test`] with
+//!   Satterthwaite's degrees of freedom as lmerTest computes them.
 //!
 //! ```
 //! use proficio::stats::{dunn, kruskal_wallis};
@@ -511,7 +523,9 @@ struct JointRanks {
     ties: f64,
 }
 
-fn joint_ranks(test: &'static str, groups: &[&[f64]]) -> Result<JointRanks, StatsError> {
+/// The checks every comparison of groups makes (at least two groups, none
+/// empty, every value finite), and all the values in group order.
+fn grouped_values(test: &'static str, groups: &[&[f64]]) -> Result<Vec<f64>, StatsError> {
     if groups.len() < 2 {
         return Err(StatsError::TooFewGroups {
             test,
@@ -524,6 +538,11 @@ fn joint_ranks(test: &'static str, groups: &[&[f64]]) -> Result<JointRanks, Stat
     }
     let all: Vec<f64> = groups.iter().flat_map(|g| g.iter().copied()).collect();
     check_finite(test, &all)?;
+    Ok(all)
+}
+
+fn joint_ranks(test: &'static str, groups: &[&[f64]]) -> Result<JointRanks, StatsError> {
+    let all = grouped_values(test, groups)?;
     if all.iter().all(|&v| v == all[0]) {
         return Err(StatsError::AllEqual { test });
     }
@@ -749,8 +768,26 @@ pub fn binomial_upper_limit(k: u64, n: u64, confidence: f64) -> f64 {
     hi
 }
 
+/// The closeness checks of this folder's tests.
+#[cfg(test)]
+mod check {
+    /// `|actual - expected| <= tolerance`, with a message.
+    pub(super) fn close(actual: f64, expected: f64, tolerance: f64, what: &str) {
+        assert!(
+            (actual - expected).abs() <= tolerance,
+            "{what}: {actual} is not within {tolerance} of {expected}"
+        );
+    }
+
+    /// Relative closeness.
+    pub(super) fn close_rel(actual: f64, expected: f64, relative: f64, what: &str) {
+        close(actual, expected, relative * expected.abs(), what);
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::check::{close, close_rel};
     use super::*;
 
     #[test]
@@ -771,19 +808,6 @@ mod tests {
         assert_eq!(percentile(&[f64::NAN, 2.0], 0.5), 2.0);
         assert!(percentile(&[], 0.5).is_nan());
         assert_eq!(percentile(&v, 0.5), median(&v));
-    }
-
-    /// `|actual - expected| <= tolerance`, with a message.
-    fn close(actual: f64, expected: f64, tolerance: f64, what: &str) {
-        assert!(
-            (actual - expected).abs() <= tolerance,
-            "{what}: {actual} is not within {tolerance} of {expected}"
-        );
-    }
-
-    /// Relative closeness.
-    fn close_rel(actual: f64, expected: f64, relative: f64, what: &str) {
-        close(actual, expected, relative * expected.abs(), what);
     }
 
     /// Half a unit of the third significant digit of `x`.
