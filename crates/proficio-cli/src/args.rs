@@ -138,7 +138,41 @@ pub enum StudyCommand {
     /// Analyse recorded sessions: makespan by round, improvement by strategy, tests.
     #[command(long_about = STUDY_ANALYZE_HELP)]
     Analyze(StudyAnalyzeArgs),
+    /// How many sessions a study needs: the power of its tests by resampling
+    /// pilot or earlier study data.
+    #[command(long_about = STUDY_POWER_HELP)]
+    Power(StudyPowerArgs),
 }
+
+const STUDY_POWER_HELP: &str = "\
+How many sessions a study needs to find a difference between its strategies, estimated from pilot
+or earlier study data (a study CSV, as `study analyze` reads).
+
+Each session's improvement is the paper's (the percentage by which its last round's makespan is
+shorter than its first's). At each number of sessions per strategy given by `--sessions`, each of
+`--replicates` replicates draws that many sessions with replacement from each strategy's own
+sessions and runs the study's tests: Kruskal-Wallis across the strategies and Dunn's pairwise tests,
+Holm-adjusted. The power is the share of replicates that reject at `--alpha`, with its Monte Carlo
+standard error; the smallest size reaching 80% power is reported overall and per pair, with the
+minimum detectable difference of mean improvements at each size (normal approximation). Seeded and
+reproducible whatever the number of threads; progress on standard error.
+
+Tables go to stdout (`--json`: one object per size instead, with `sessions`, `power`, `se`,
+`detectable`, `pairs` and the settings). `--out DIR` also writes report.md, power.csv and
+power.svg (the power curve). Errors in the file name the line; exit status 2.";
+
+const EXPERIMENT_POWER_HELP: &str = "\
+How many sessions a study needs, from simulated sessions of a world instead of data.
+
+`--teams` simulated teams (two people and the robot of the template) each run a session under every
+strategy of `--strategies`, with the same people and noise (common random numbers). Each session's
+improvement is the paper's percentage. The power is then estimated twice by resampling at each size
+of `--sessions`: between subjects (each strategy's sessions drawn independently, Kruskal-Wallis and
+Dunn-Holm, as the paper's study must be analysed) and paired (teams drawn, each with its improvement
+under every strategy: Friedman and Wilcoxon signed-rank with Holm). The report gives both power
+curves and each design's minimum detectable effect at 80% power; sessions.csv holds every simulated
+job as a study CSV, for `study power` or `study analyze`. `--spread` and `--transfer` set how much
+the people differ and how much practice carries across tasks (the model is told the transfer).";
 
 const STUDY_ANALYZE_HELP: &str = "\
 Analyse recorded sessions the way the paper analysed its study: makespan by round, the improvement
@@ -151,15 +185,24 @@ and > 0; every row of a session has the same strategy. Blank lines are skipped a
 quoted.
 
 A round's makespan is its latest finish, or without `finish` the largest sum of one agent's
-durations. A session's improvement is the makespan of its first round minus that of its last
-(seconds; positive means faster). Per strategy: the mean (and sd) makespan by round, the
+durations. A session's improvement is the paper's: the percentage by which its last round's
+makespan is shorter than its first's, 100 (first - last) / first (positive means faster), with the
+difference in seconds beside it. Per strategy: the mean (and sd) makespan by round, the
 improvement's mean, median and sd, and the mean number of distinct (agent, task) pairs a session
 tried. Tests: Shapiro-Wilk on the residuals of the one-way model improvement ~ strategy, then
 Kruskal-Wallis across the strategies and Dunn's pairwise tests (Holm-adjusted p-values). A test
 that cannot be computed (too few sessions, all improvements equal) is reported with the reason.
 
+With `--survey SURVEY.csv` (the console's questionnaire export), also the paper's H2 to H4: per
+scale (trust, fluency, difficulty) a linear mixed-effects model fitted by REML, score ~ strategy +
+total + difference + (1 | session), where total is the person's total recorded time in the study
+file and difference its absolute difference from the other participant's; the F test of strategy
+(Satterthwaite's degrees of freedom), Shapiro-Wilk on the residuals, Levene's test (median) and
+Tukey's HSD of the scores, with the paper's figures beside ours.
+
 Tables go to stdout (`--json`: the analysis as JSON instead). `--out DIR` also writes report.md,
-results.csv (one row per session: session, strategy, first, last, improvement, pairs),
+results.csv (one row per session: session, strategy, first, last, improvement in percent,
+improvement_s in seconds, pairs),
 makespan-by-round.svg and improvement.svg. Errors in the file name the line; exit status 2.";
 
 /// Arguments of `study analyze`.
@@ -167,6 +210,11 @@ makespan-by-round.svg and improvement.svg. Errors in the file name the line; exi
 pub struct StudyAnalyzeArgs {
     /// The study CSV, one row per job (`-` for standard input).
     pub data: String,
+    /// The questionnaires (the console's survey CSV:
+    /// `session,strategy,person,fluency,trust,difficulty[,q1,...,q18]`): also
+    /// test H2 to H4 (a mixed model per scale, Shapiro-Wilk, Levene, Tukey HSD).
+    #[arg(long, value_name = "SURVEY.csv")]
+    pub survey: Option<String>,
     /// Print the analysis as JSON instead of tables.
     #[arg(long)]
     pub json: bool,
@@ -212,6 +260,14 @@ pub enum ExperimentCommand {
     /// re-planning within rounds. Searches are bounded by generations, so the
     /// run is deterministic.
     Study(StudyExperimentArgs),
+    /// How many sessions a study needs, from simulated sessions of a world:
+    /// every simulated team runs under every strategy, and the improvements
+    /// are resampled between subjects (the paper's design) and paired (the same
+    /// teams under every strategy), with the power of the study's tests at
+    /// each number of sessions per strategy and the minimum detectable effect
+    /// of each design.
+    #[command(long_about = EXPERIMENT_POWER_HELP)]
+    Power(PowerExperimentArgs),
 }
 
 /// What `solve` minimises as its makespan term.
@@ -370,7 +426,108 @@ pub struct StudyExperimentArgs {
     /// Only the sweep: skip the study's conditions.
     #[arg(long)]
     pub sweep_only: bool,
+    /// A strategy's effect on the synthetic questionnaire answers, in points
+    /// of the 1 to 7 scale: `STRATEGY:SCALE=POINTS` (scale fluency, trust or
+    /// difficulty), e.g. `explore-exploit:fluency=0.5`; repeat for more.
+    /// None by default.
+    #[arg(long, value_name = "STRATEGY:SCALE=POINTS", value_parser = survey_effect)]
+    pub survey_effect: Vec<(String, proficio::survey::Scale, f64)>,
     /// Base seed (session i of every strategy uses seed + i).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// `--survey-effect STRATEGY:SCALE=POINTS`.
+fn survey_effect(text: &str) -> Result<(String, proficio::survey::Scale, f64), String> {
+    use proficio::survey::Scale;
+    let form = "expected STRATEGY:SCALE=POINTS, such as explore-exploit:fluency=0.5";
+    let (strategy, rest) = text.split_once(':').ok_or_else(|| form.to_string())?;
+    let (scale, points) = rest.split_once('=').ok_or_else(|| form.to_string())?;
+    if proficio::online::Strategy::from_name(strategy).is_none() {
+        return Err(format!("unknown strategy `{strategy}`"));
+    }
+    let scale = Scale::ALL
+        .into_iter()
+        .find(|s| s.as_str() == scale)
+        .ok_or_else(|| format!("unknown scale `{scale}` (fluency, trust or difficulty)"))?;
+    let points: f64 = points
+        .parse()
+        .ok()
+        .filter(|p: &f64| p.is_finite())
+        .ok_or_else(|| format!("`{points}` is not a finite number of points"))?;
+    Ok((strategy.to_string(), scale, points))
+}
+
+/// Arguments of `study power`.
+#[derive(Debug, Args)]
+pub struct StudyPowerArgs {
+    /// The study CSV, one row per job (`-` for standard input).
+    pub data: String,
+    /// Numbers of sessions per strategy to try, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "10,20,40,80")]
+    pub sessions: Vec<usize>,
+    /// The tests' level.
+    #[arg(long, default_value_t = 0.05)]
+    pub alpha: f64,
+    /// Bootstrap replicates per size.
+    #[arg(long, default_value_t = 2000)]
+    pub replicates: usize,
+    /// Seed of the resampling.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print one JSON object per size instead of tables.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write report.md, power.csv and power.svg into this directory (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<std::path::PathBuf>,
+}
+
+/// Arguments of `experiment power`.
+#[derive(Debug, Args)]
+pub struct PowerExperimentArgs {
+    /// The round template (a problem file).
+    #[arg(default_value = "examples/lego-cell.json")]
+    pub problem: String,
+    /// Directory for report.md, power.csv, power.svg and sessions.csv (created if missing).
+    #[arg(long)]
+    pub out: std::path::PathBuf,
+    /// The strategies compared, comma-separated.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "exploit,explore-exploit,annealed"
+    )]
+    pub strategies: Vec<StrategyArg>,
+    /// Simulated teams, each run under every strategy.
+    #[arg(long, default_value_t = 30)]
+    pub teams: usize,
+    /// Numbers of sessions per strategy to try, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "10,20,40,80")]
+    pub sessions: Vec<usize>,
+    /// Rounds per session.
+    #[arg(long, default_value_t = 5)]
+    pub rounds: u32,
+    /// Generations of each round's search.
+    #[arg(long, default_value_t = proficio::online::session::DEFAULT_GENERATIONS)]
+    pub generations: usize,
+    /// How much the people differ, in multiples of the prior's spread.
+    #[arg(long, default_value_t = 1.0)]
+    pub spread: f64,
+    /// Share of a person's deviation common to all their tasks.
+    #[arg(long, default_value_t = 0.7)]
+    pub shared: f64,
+    /// Cross-training in the simulated people, in [0, 1]; the model is told it.
+    #[arg(long, default_value_t = 0.0)]
+    pub transfer: f64,
+    /// The tests' level.
+    #[arg(long, default_value_t = 0.05)]
+    pub alpha: f64,
+    /// Bootstrap replicates per size and design.
+    #[arg(long, default_value_t = 2000)]
+    pub replicates: usize,
+    /// Seed of the teams (team i uses seed + i) and of the resampling.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
 }

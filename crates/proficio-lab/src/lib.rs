@@ -19,6 +19,7 @@ pub mod bound;
 pub mod chart;
 pub mod learning;
 pub mod peer;
+pub mod power;
 pub mod report;
 pub mod search;
 pub mod study;

@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
+use proficio::format::AgentKind;
 use proficio::format::ProblemFile;
 use proficio::learning::PersonEffect;
 use proficio::online::experiment::{
@@ -15,13 +16,16 @@ use proficio::online::experiment::{
 use proficio::online::session::Settings;
 use proficio::online::{Strategy, TeamConfig};
 use proficio::stats::{mean, sample_sd};
+use proficio::study::questionnaire::{QuestionnaireAnalysis, analyze_questionnaire};
 use proficio::study::{self, StudyRow};
+use proficio::survey::synthetic::{StrategyEffect, SyntheticSurvey};
+use proficio::survey::{parse_survey_csv, write_survey_csv};
 use serde::Deserialize;
 
 use crate::chart::{Series, line_chart};
 use crate::in_file;
 use crate::report::{prepare_out, write_file};
-use crate::study_report::{markdown_sections, write_plots};
+use crate::study_report::{markdown_sections, questionnaire_sections, write_plots};
 use crate::{LabError, Progress};
 
 /// The settings of the study experiment (`proficio experiment study`).
@@ -57,6 +61,9 @@ pub struct StudyExperiment {
     pub no_sweep: bool,
     /// Only the sweep: skip the study's conditions.
     pub sweep_only: bool,
+    /// Strategies' effects on the synthetic questionnaire answers (none by
+    /// default).
+    pub survey_effects: Vec<StrategyEffect>,
     /// Base seed (session i of every strategy uses seed + i).
     pub seed: u64,
 }
@@ -79,6 +86,7 @@ impl Default for StudyExperiment {
             sweep_strategy: Strategy::Annealed,
             no_sweep: false,
             sweep_only: false,
+            survey_effects: Vec::new(),
             seed: 1,
         }
     }
@@ -200,6 +208,13 @@ impl StudyExperiment {
                 settings.transfer
             )));
         }
+        let survey = SyntheticSurvey {
+            effects: settings.survey_effects.clone(),
+            ..SyntheticSurvey::default()
+        };
+        survey
+            .check()
+            .map_err(|e| LabError::Usage(format!("--survey-effect: {e}")))?;
         if settings.no_sweep && settings.sweep_only {
             return Err(LabError::Usage(
                 "--no-sweep and --sweep-only leave nothing to run".into(),
@@ -344,6 +359,7 @@ pub fn run(
             all_rows.extend(outcome.sessions.iter().flat_map(|s| s.rows.clone()));
         }
     }
+    let mut questionnaire = None;
     if !outcomes.is_empty() {
         write_file(&settings.out, "results.csv", &csv)?;
         // The standard condition's jobs, in the study CSV that `study analyze` reads.
@@ -352,6 +368,7 @@ pub fn run(
             "sessions.csv",
             &study::write_study_csv(&all_rows),
         )?;
+        questionnaire = Some(synthetic_questionnaire(settings, template, &all_rows)?);
     }
 
     let mut report = String::from("# The study in simulation\n\n");
@@ -387,7 +404,7 @@ pub fn run(
     let _ = writeln!(
         report,
         "Rerun with `proficio experiment study --out DIR --sessions {} --rounds {} \
-         --generations {} --seed {}{}{}`.\n",
+         --generations {} --seed {}{}{}{}`.\n",
         settings.sessions,
         settings.rounds,
         settings.generations,
@@ -408,7 +425,22 @@ pub fn run(
                     .join(",")
             ),
             None => " --no-sweep".into(),
-        }
+        },
+        settings
+            .survey_effects
+            .iter()
+            .flat_map(|e| {
+                [
+                    ("fluency", e.fluency),
+                    ("trust", e.trust),
+                    ("difficulty", e.difficulty),
+                ]
+                .into_iter()
+                .filter(|(_, v)| *v != 0.0)
+                .map(|(scale, v)| format!(" --survey-effect {}:{scale}={v}", e.strategy))
+                .collect::<Vec<_>>()
+            })
+            .collect::<String>()
     );
     if let (Some(design), Some((sessions, seconds))) = (&sweep, &swept) {
         report.push_str(&sweep_section(settings, design, sessions, *seconds)?);
@@ -436,6 +468,36 @@ pub fn run(
         report.push_str(&markdown_sections(&outcome.analysis, &plots, "###"));
         report.push('\n');
     }
+    if let Some(q) = &questionnaire {
+        let _ = writeln!(
+            report,
+            "## The questionnaire in simulation: H2 to H4\n\nThe standard condition's people \
+             answered the paper's questionnaire synthetically (`survey.csv`, as the console \
+             exports it; `proficio study analyze sessions.csv --survey survey.csv` repeats this \
+             analysis): a latent score per scale from a base level, the session's shared \
+             deviation (sd 0.4), the person's own (sd 0.6) and the person's total time (per \
+             minute above the mean: fluency and trust -0.05, difficulty +0.1), each item that \
+             plus noise (sd 0.8) rounded to the 1 to 7 scale. {}\n",
+            if settings.survey_effects.is_empty() {
+                "No strategy has an effect on the answers, so any difference found here is chance."
+                    .to_string()
+            } else {
+                format!(
+                    "Strategy effects on the latent scores: {}.",
+                    settings
+                        .survey_effects
+                        .iter()
+                        .map(|e| format!(
+                            "{} (fluency {:+}, trust {:+}, difficulty {:+})",
+                            e.strategy, e.fluency, e.trust, e.difficulty
+                        ))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            }
+        );
+        report.push_str(&questionnaire_sections(q, "###"));
+    }
     if let Some(replan) = outcomes.iter().find(|o| o.condition.replan)
         && let Some(standard) = outcomes.iter().find(|o| o.condition.name == "standard")
     {
@@ -447,12 +509,43 @@ pub fn run(
         if outcomes.is_empty() {
             ""
         } else {
-            ", results.csv, sessions.csv"
+            ", results.csv, sessions.csv, survey.csv"
         },
         if sweep.is_some() { ", sweep.csv" } else { "" },
         settings.out.display()
     ));
     Ok(())
+}
+
+/// The standard condition's people answer the questionnaire (the library's
+/// synthetic generator, seeded by the experiment's seed): `survey.csv`, and
+/// its analysis.
+fn synthetic_questionnaire(
+    settings: &StudyExperiment,
+    template: &ProblemFile,
+    rows: &[StudyRow],
+) -> Result<QuestionnaireAnalysis, LabError> {
+    let people: Vec<String> = template
+        .agents
+        .iter()
+        .filter(|a| a.kind == AgentKind::Human)
+        .map(|a| a.id.clone())
+        .collect();
+    let generator = SyntheticSurvey {
+        effects: settings.survey_effects.clone(),
+        ..SyntheticSurvey::default()
+    };
+    let answers = generator.answers(rows, &people, settings.seed);
+    let csv = write_survey_csv(&answers);
+    write_file(&settings.out, "survey.csv", &csv)?;
+    // The file as written is what is analysed (scores to four decimals), so
+    // that `study analyze --survey survey.csv` gives the same figures.
+    let scored = parse_survey_csv(&csv).and_then(|scored| analyze_questionnaire(rows, &scored));
+    scored.map_err(|e| {
+        LabError::Output(std::io::Error::other(format!(
+            "the synthetic questionnaires did not analyse: {e}"
+        )))
+    })
 }
 
 /// "Where exploring pays": the sweep's table per world, the verdicts, the

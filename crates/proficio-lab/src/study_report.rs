@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use proficio::stats::{KruskalWallis, ShapiroWilk};
+use proficio::study::questionnaire::QuestionnaireAnalysis;
 use proficio::study::{self, MakespanSource, Outcome, StrategyPair, StudyAnalysis};
 
 use crate::LabError;
@@ -20,10 +21,12 @@ pub const MAKESPAN_PLOT: &str = "makespan-by-round.svg";
 pub const IMPROVEMENT_PLOT: &str = "improvement.svg";
 
 /// Writes `report.md` (titled `title`, `preamble` under the title), `results.csv`
-/// and the two plots into `dir`, creating it if needed.
+/// and the two plots into `dir`, creating it if needed; with a questionnaire
+/// analysis, its section (H2 to H4) too.
 pub fn write_study_report(
     dir: &Path,
     analysis: &StudyAnalysis,
+    questionnaire: Option<&QuestionnaireAnalysis>,
     title: &str,
     preamble: &str,
 ) -> Result<(), LabError> {
@@ -35,6 +38,10 @@ pub fn write_study_report(
         let _ = writeln!(report, "{}\n", preamble.trim_end());
     }
     report.push_str(&markdown_sections(analysis, &plots, "##"));
+    if let Some(q) = questionnaire {
+        let _ = writeln!(report, "## The questionnaire: H2 to H4\n");
+        report.push_str(&questionnaire_sections(q, "###"));
+    }
     write_file(dir, "report.md", &report)
 }
 
@@ -101,7 +108,7 @@ pub fn makespan_plot(analysis: &StudyAnalysis) -> Result<Option<String>, LabErro
     .map_err(svg_error)
 }
 
-/// Box plots of the improvement per strategy, with each session as a point
+/// Box plots of the improvement (percent) per strategy, with each session as a point
 /// and a line at zero (right of it a session got faster); quartiles and
 /// whiskers as [`BoxStats`](crate::chart::BoxStats) computes them. Each strategy keeps its colour of
 /// the makespan plot.
@@ -133,8 +140,8 @@ pub fn improvement_plot(analysis: &StudyAnalysis) -> Result<Option<String>, LabE
         return Ok(None);
     }
     let plot = BoxPlot {
-        title: "Makespan improvement, first round minus last".into(),
-        value_label: "seconds faster in the last round".into(),
+        title: "Makespan improvement, the last round against the first".into(),
+        value_label: "percent faster in the last round".into(),
         groups,
         zero_line: true,
         width: 760.0,
@@ -224,16 +231,19 @@ pub fn round_cell(strategy: &study::StrategyResult, round: u32) -> String {
     }
 }
 
-/// A strategy's improvement as table cells: sessions, mean, median, sd.
-pub fn improvement_cells(strategy: &study::StrategyResult) -> [String; 4] {
-    match &strategy.improvement {
-        Some(i) => [
+/// A strategy's improvement as table cells: sessions, then the mean, median
+/// and sd in percent (one decimal), then the mean in seconds.
+pub fn improvement_cells(strategy: &study::StrategyResult) -> [String; 5] {
+    match (&strategy.improvement, &strategy.improvement_s) {
+        (Some(i), Some(s)) => [
             i.n.to_string(),
-            seconds(i.mean),
-            seconds(i.median),
-            sd_text(i.sd),
+            format!("{:.1}", i.mean),
+            format!("{:.1}", i.median),
+            i.sd.map(|sd| format!("{sd:.1}"))
+                .unwrap_or_else(|| "-".into()),
+            seconds(s.mean),
         ],
-        None => ["0".into(), "-".into(), "-".into(), "-".into()],
+        _ => ["0".into(), "-".into(), "-".into(), "-".into(), "-".into()],
     }
 }
 
@@ -254,8 +264,9 @@ pub fn markdown_sections(analysis: &StudyAnalysis, plots: &StudyPlots, level: &s
     let _ = writeln!(
         r,
         "{} jobs in {} sessions of {} strategies. A round's makespan is {}; a session's \
-         improvement is the makespan of its first round minus that of its last (seconds, \
-         positive: faster). *Pairs tried* counts the distinct (agent, task) pairs of a session. \
+         improvement is the paper's, the percentage by which its last round's makespan is \
+         shorter than its first's (100 (first - last) / first; positive: faster), and the \
+         tests below are on it; the same difference in seconds is beside it. *Pairs tried* counts the distinct (agent, task) pairs of a session. \
          Per-session figures are in `results.csv`.\n",
         analysis.rows,
         analysis.sessions.len(),
@@ -289,14 +300,14 @@ pub fn markdown_sections(analysis: &StudyAnalysis, plots: &StudyPlots, level: &s
     let _ = writeln!(r, "{level} Improvement from the first round to the last\n");
     let _ = writeln!(
         r,
-        "| strategy | sessions with 2+ rounds | mean (s) | median (s) | sd (s) | pairs tried (mean) |"
+        "| strategy | sessions with 2+ rounds | mean (%) | median (%) | sd (%) | mean (s) | pairs tried (mean) |"
     );
-    let _ = writeln!(r, "| --- | ---: | ---: | ---: | ---: | ---: |");
+    let _ = writeln!(r, "| --- | ---: | ---: | ---: | ---: | ---: | ---: |");
     for s in &analysis.strategies {
-        let [n, mean, median, sd] = improvement_cells(s);
+        let [n, mean, median, sd, mean_s] = improvement_cells(s);
         let _ = writeln!(
             r,
-            "| {} | {n} | {mean} | {median} | {sd} | {:.1} |",
+            "| {} | {n} | {mean} | {median} | {sd} | {mean_s} | {:.1} |",
             md(&s.strategy),
             s.mean_pairs
         );
@@ -347,6 +358,164 @@ pub fn markdown_sections(analysis: &StudyAnalysis, plots: &StudyPlots, level: &s
         }
     }
     r.push('\n');
+    r
+}
+
+/// A p-value, or `-` where there is none.
+fn p_or_dash(p: Option<f64>) -> String {
+    p.map(p_text).unwrap_or_else(|| "-".into())
+}
+
+/// The questionnaire analysis (H2 to H4) as markdown under headings of
+/// `level`: per hypothesis the scores by strategy, the mixed model's fixed
+/// effects and variance components, the tests, and the paper's figures
+/// beside ours.
+pub fn questionnaire_sections(q: &QuestionnaireAnalysis, level: &str) -> String {
+    let mut r = String::new();
+    let _ = writeln!(
+        r,
+        "{} respondents in {} sessions. Per scale, a linear mixed-effects model fitted by REML, \
+         score ~ strategy + total + difference + (1 | session), with strategy in treatment \
+         contrasts against `{}`, `total` the person's total recorded time over the session's \
+         rounds and `difference` its absolute difference from the other participant's (seconds); \
+         the F test of strategy with Satterthwaite's degrees of freedom; Shapiro-Wilk on the \
+         model's residuals; Levene's test (median-centred) and Tukey's HSD of the scores across \
+         strategies.\n",
+        q.respondents,
+        q.sessions,
+        q.reference.as_deref().unwrap_or("-")
+    );
+    for note in &q.notes {
+        let _ = writeln!(r, "- Note: {note}.");
+    }
+    if !q.notes.is_empty() {
+        r.push('\n');
+    }
+    for scale in &q.scales {
+        let _ = writeln!(
+            r,
+            "{level} {}: {}\n",
+            scale.hypothesis,
+            scale.scale.as_str()
+        );
+        let _ = writeln!(r, "| strategy | respondents | mean | sd |");
+        let _ = writeln!(r, "| --- | ---: | ---: | ---: |");
+        for s in &scale.by_strategy {
+            let _ = writeln!(
+                r,
+                "| {} | {} | {:.3} | {} |",
+                md(&s.strategy),
+                s.n,
+                s.mean,
+                s.sd.map(|v| format!("{v:.3}"))
+                    .unwrap_or_else(|| "-".into())
+            );
+        }
+        r.push('\n');
+        match (&scale.model.result, &scale.model.reason) {
+            (Some(model), _) => {
+                let _ = writeln!(r, "| fixed effect | estimate | se |");
+                let _ = writeln!(r, "| --- | ---: | ---: |");
+                for f in &model.fixed {
+                    let _ = writeln!(r, "| {} | {:.5} | {:.5} |", md(&f.term), f.estimate, f.se);
+                }
+                let _ = writeln!(
+                    r,
+                    "\nSession sd {:.4}, residual sd {:.4}, REML criterion {:.2}.\n",
+                    model.session_sd, model.residual_sd, model.reml_criterion
+                );
+            }
+            (None, reason) => {
+                let _ = writeln!(r, "Mixed model: {}.\n", reason.clone().unwrap_or_default());
+            }
+        }
+        let strategy = scale
+            .model
+            .result
+            .as_ref()
+            .and_then(|m| m.strategy)
+            .map(|t| {
+                format!(
+                    "F({:.0}, {:.1}) = {:.3}, p = {}",
+                    t.df1,
+                    t.df2,
+                    t.f,
+                    p_text(t.p)
+                )
+            })
+            .unwrap_or_else(|| "-".into());
+        let shapiro = match &scale.residual_normality.result {
+            Some(sw) => format!("W = {:.4}, p = {}", sw.w, p_text(sw.p)),
+            None => scale.residual_normality.reason.clone().unwrap_or_default(),
+        };
+        let levene = match (&scale.levene.result, &scale.levene.reason) {
+            (Some(l), _) => format!(
+                "F({:.0}, {:.0}) = {:.3}, p = {}",
+                l.df1,
+                l.df2,
+                l.f,
+                p_text(l.p)
+            ),
+            (None, reason) => reason.clone().unwrap_or_default(),
+        };
+        let paper = &scale.paper;
+        let _ = writeln!(r, "| test | ours | the paper's |");
+        let _ = writeln!(r, "| --- | --- | --- |");
+        let _ = writeln!(
+            r,
+            "| strategy in the model | {strategy} | p = {} |",
+            p_or_dash(paper.strategy_p)
+        );
+        let _ = writeln!(
+            r,
+            "| Shapiro-Wilk, residuals | {} | p = {} |",
+            md(&shapiro),
+            p_or_dash(paper.shapiro_p)
+        );
+        let _ = writeln!(
+            r,
+            "| Levene (median) | {} | p = {} |",
+            md(&levene),
+            p_or_dash(paper.levene_p)
+        );
+        let _ = writeln!(r, "| finding | | {} |\n", paper.finding);
+        match (&scale.tukey.result, &scale.tukey.reason) {
+            (Some(pairs), _) => {
+                let _ = writeln!(
+                    r,
+                    "Tukey's HSD (diff = mean of the second minus the first, 95% family-wise \
+                     interval):\n"
+                );
+                let _ = writeln!(
+                    r,
+                    "| strategies | diff | lower | upper | p (adjusted) | the paper's p |"
+                );
+                let _ = writeln!(r, "| --- | ---: | ---: | ---: | ---: | ---: |");
+                for p in pairs {
+                    let theirs = paper
+                        .tukey
+                        .as_ref()
+                        .filter(|(a, b, _)| (a == &p.a && b == &p.b) || (a == &p.b && b == &p.a))
+                        .map(|t| p_text(t.2))
+                        .unwrap_or_else(|| "-".into());
+                    let _ = writeln!(
+                        r,
+                        "| {} vs {} | {:+.3} | {:+.3} | {:+.3} | {} | {theirs} |",
+                        md(&p.a),
+                        md(&p.b),
+                        p.diff,
+                        p.lower,
+                        p.upper,
+                        p_text(p.p_adj)
+                    );
+                }
+                r.push('\n');
+            }
+            (None, reason) => {
+                let _ = writeln!(r, "Tukey's HSD: {}.\n", reason.clone().unwrap_or_default());
+            }
+        }
+    }
     r
 }
 

@@ -87,9 +87,20 @@ fn the_study_experiment_advances_once_per_session_and_checks_first() {
     let progress = Counting::default();
     proficio_lab::study::run(&settings, &template, &progress).unwrap();
     check(&progress, "sessions");
-    for name in ["report.md", "results.csv", "sessions.csv", "sweep.csv"] {
+    for name in [
+        "report.md",
+        "results.csv",
+        "sessions.csv",
+        "survey.csv",
+        "sweep.csv",
+    ] {
         assert!(dir.path().join(name).exists(), "{name}");
     }
+    // The synthetic questionnaires are analysed in the report: two people
+    // in each of 12 sessions.
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(report.contains("## The questionnaire in simulation: H2 to H4"));
+    assert!(report.contains("24 respondents in 12 sessions"), "{report}");
     let bad = StudyExperiment {
         sessions: 2,
         ..settings

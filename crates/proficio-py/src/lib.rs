@@ -963,27 +963,34 @@ fn experiment(
             let settings = settings(options)?;
             py.detach(|| proficio_lab::search::run(&settings, &progress))
         }
-        "study" => {
+        "study" | "power" => {
             if names_problem {
                 return Err(input_error(
                     "options: give the round template as `problem`, a proficio.Problem",
                 ));
             }
-            let mut settings: proficio_lab::study::StudyExperiment = settings(options)?;
             let template = match problem {
                 Some(problem) => problem.file.clone(),
                 None => proficio::parse::from_text(LEGO_CELL).map_err(located(None))?,
             };
-            settings.problem = match problem.and_then(|p| p.origin.clone()) {
+            let origin = match problem.and_then(|p| p.origin.clone()) {
                 Some(origin) => origin,
                 None if problem.is_some() => "problem".into(),
                 None => "the bundled LEGO cell".into(),
             };
-            py.detach(|| proficio_lab::study::run(&settings, &template, &progress))
+            if name == "study" {
+                let mut settings: proficio_lab::study::StudyExperiment = settings(options)?;
+                settings.problem = origin;
+                py.detach(|| proficio_lab::study::run(&settings, &template, &progress))
+            } else {
+                let mut settings: proficio_lab::power::PowerExperiment = settings(options)?;
+                settings.problem = origin;
+                py.detach(|| proficio_lab::power::run(&settings, &template, &progress))
+            }
         }
         other => {
             return Err(input_error(format!(
-                "unknown experiment `{other}` (expected bound, learning, search or study)"
+                "unknown experiment `{other}` (expected bound, learning, search, study or power)"
             )));
         }
     };
@@ -994,6 +1001,64 @@ fn experiment(
             pyo3::exceptions::PyOSError::new_err(e.to_string())
         }
     })
+}
+
+/// The analysis of a study file (its CSV text) as `proficio study analyze
+/// --json` prints it, and with `survey` (the survey CSV's text) the
+/// questionnaire analysis (H2 to H4) under `questionnaire`.
+#[pyfunction]
+#[pyo3(signature = (data, survey = None))]
+fn analyze_study(py: Python<'_>, data: &str, survey: Option<&str>) -> PyResult<Py<PyAny>> {
+    let rows = proficio::study::parse_study_csv(data).map_err(located(Some("data")))?;
+    let analysis = proficio::study::analyze(&rows).map_err(located(Some("data")))?;
+    let mut value = serde_json::to_value(&analysis)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    if let Some(survey) = survey {
+        let answers = proficio::survey::parse_survey_csv(survey).map_err(located(Some("survey")))?;
+        let q = proficio::study::questionnaire::analyze_questionnaire(&rows, &answers)
+            .map_err(located(Some("survey")))?;
+        value["questionnaire"] = serde_json::to_value(&q)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    }
+    to_python(py, &value)
+}
+
+/// How many sessions a study needs, from a study file (its CSV text), as
+/// `proficio study power` estimates it: the whole analysis as a dict
+/// (`sizes`, one per number of sessions per strategy, with `sessions`,
+/// `power`, `se`, `detectable` and `pairs`; `reached`; `needed`; the data and
+/// the settings).
+#[pyfunction]
+#[pyo3(signature = (data, sessions = None, alpha = 0.05, replicates = 2000, seed = 1))]
+fn study_power(
+    py: Python<'_>,
+    data: &str,
+    sessions: Option<Vec<usize>>,
+    alpha: f64,
+    replicates: usize,
+    seed: u64,
+) -> PyResult<Py<PyAny>> {
+    use proficio::study::power::{PowerError, PowerSettings, between_power};
+    let settings = PowerSettings {
+        sessions: sessions.unwrap_or_else(|| PowerSettings::default().sessions),
+        alpha,
+        replicates,
+        seed,
+    };
+    let refused = |e: PowerError| match e {
+        PowerError::Setting { setting, message } => {
+            input_error(format!("{setting} must {message}"))
+        }
+        other => input_error(format!("data: {other}")),
+    };
+    settings.check().map_err(refused)?;
+    let rows = proficio::study::parse_study_csv(data).map_err(located(Some("data")))?;
+    let analysis = proficio::study::analyze(&rows).map_err(located(Some("data")))?;
+    let (names, groups) = analysis.improvements();
+    let power = py
+        .detach(|| between_power(&names, &groups, &settings, &|| {}))
+        .map_err(refused)?;
+    to_python(py, &power)
 }
 
 /// The strategies a session can be given by name.
@@ -1019,5 +1084,7 @@ fn _proficio(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(strategies, m)?)?;
     m.add_function(wrap_pyfunction!(experiment, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze_study, m)?)?;
+    m.add_function(wrap_pyfunction!(study_power, m)?)?;
     Ok(())
 }

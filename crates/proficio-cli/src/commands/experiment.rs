@@ -3,15 +3,18 @@
 //! error.
 
 use indicatif::{ProgressBar, ProgressStyle};
+use proficio::survey::Scale;
+use proficio::survey::synthetic::StrategyEffect;
 use proficio_lab::bound::BoundExperiment;
 use proficio_lab::learning::LearningExperiment;
+use proficio_lab::power::PowerExperiment;
 use proficio_lab::search::{PeerSolver, SearchExperiment};
 use proficio_lab::study::StudyExperiment;
 use proficio_lab::{LabError, Progress};
 
 use crate::args::{
-    BoundExperimentArgs, ExperimentCommand, LearningExperimentArgs, PeerArg, SearchExperimentArgs,
-    StudyExperimentArgs,
+    BoundExperimentArgs, ExperimentCommand, LearningExperimentArgs, PeerArg, PowerExperimentArgs,
+    SearchExperimentArgs, StudyExperimentArgs,
 };
 use crate::commands::session::load_template;
 use crate::failure::Failure;
@@ -32,6 +35,12 @@ pub fn run(command: &ExperimentCommand) -> Result<(), Failure> {
             settings.check()?;
             let template = load_template(&args.problem)?;
             proficio_lab::study::run(&settings, &template, &progress)?
+        }
+        ExperimentCommand::Power(args) => {
+            let settings = power(args);
+            settings.check()?;
+            let template = load_template(&args.problem)?;
+            proficio_lab::power::run(&settings, &template, &progress)?
         }
     }
     Ok(())
@@ -93,6 +102,51 @@ fn study(args: &StudyExperimentArgs) -> StudyExperiment {
         sweep_strategy: args.sweep_strategy.strategy(),
         no_sweep: args.no_sweep,
         sweep_only: args.sweep_only,
+        survey_effects: survey_effects(&args.survey_effect),
+        seed: args.seed,
+    }
+}
+
+/// The `--survey-effect` flags as one effect per strategy, in the order first named.
+fn survey_effects(flags: &[(String, Scale, f64)]) -> Vec<StrategyEffect> {
+    let mut effects: Vec<StrategyEffect> = Vec::new();
+    for (strategy, scale, points) in flags {
+        let at = match effects.iter().position(|e| &e.strategy == strategy) {
+            Some(i) => i,
+            None => {
+                effects.push(StrategyEffect {
+                    strategy: strategy.clone(),
+                    fluency: 0.0,
+                    trust: 0.0,
+                    difficulty: 0.0,
+                });
+                effects.len() - 1
+            }
+        };
+        let effect = &mut effects[at];
+        match scale {
+            Scale::Fluency => effect.fluency = *points,
+            Scale::Trust => effect.trust = *points,
+            Scale::Difficulty => effect.difficulty = *points,
+        }
+    }
+    effects
+}
+
+fn power(args: &PowerExperimentArgs) -> PowerExperiment {
+    PowerExperiment {
+        out: args.out.clone(),
+        problem: args.problem.clone(),
+        strategies: args.strategies.iter().map(|s| s.strategy()).collect(),
+        teams: args.teams,
+        rounds: args.rounds,
+        generations: args.generations,
+        spread: args.spread,
+        shared: args.shared,
+        transfer: args.transfer,
+        sessions: args.sessions.clone(),
+        alpha: args.alpha,
+        replicates: args.replicates,
         seed: args.seed,
     }
 }
@@ -111,7 +165,7 @@ impl From<LabError> for Failure {
 
 /// An experiment's progress as a bar on standard error, cleared when done.
 #[derive(Default)]
-struct Bar {
+pub(crate) struct Bar {
     bar: std::sync::OnceLock<ProgressBar>,
 }
 
@@ -209,9 +263,17 @@ mod tests {
             unreachable!()
         };
         let expected = StudyExperiment {
-            out,
+            out: out.clone(),
             ..StudyExperiment::default()
         };
         assert_eq!(study(&args), expected);
+        let ExperimentCommand::Power(args) = experiment(&["power", "--out", "out"]) else {
+            unreachable!()
+        };
+        let expected = PowerExperiment {
+            out,
+            ..PowerExperiment::default()
+        };
+        assert_eq!(power(&args), expected);
     }
 }

@@ -28,12 +28,14 @@ from ._proficio import (
     Schedule,
     Session,
     SimulatedTeam,
+    analyze_study,
     evaluate,
     generate,
     prior,
     simulate,
     solve,
     strategies,
+    study_power,
     update,
 )
 from ._proficio import experiment as _experiment
@@ -46,6 +48,7 @@ __all__ = [
     "Schedule",
     "Session",
     "SimulatedTeam",
+    "analyze_study",
     "evaluate",
     "experiment",
     "generate",
@@ -54,6 +57,7 @@ __all__ = [
     "simulate",
     "solve",
     "strategies",
+    "study_power",
     "update",
 ]
 
@@ -75,12 +79,12 @@ def experiment(
     problem: Problem | None = None,
     **options: object,
 ) -> _pathlib.Path:
-    """Runs the experiment ``name`` (``"bound"``, ``"learning"``, ``"search"`` or
-    ``"study"``) and writes its report into the folder ``out``, as
+    """Runs the experiment ``name`` (``"bound"``, ``"learning"``, ``"search"``,
+    ``"study"`` or ``"power"``) and writes its report into the folder ``out``, as
     ``proficio experiment NAME --out OUT`` does, and returns the path of its
     ``report.md``. ``options`` are the command's flags with underscores
     (``sessions=3``, ``lambdas=[0, 50]``, ``sweep_strategy="annealed"``); those
-    not given take the command's defaults. The study runs on ``problem`` (default:
+    not given take the command's defaults. The study and power experiments run on ``problem`` (default:
     the bundled LEGO cell). The same settings and seed give the same report as the
     command (the bound experiment's timings and the search's time limits aside).
 

@@ -9,11 +9,14 @@
 //!
 //! [`analyze`] follows the paper's analysis: a round's makespan is its latest
 //! finish, or without finishes the largest total duration of one agent
-//! ([`makespan`]); a session's improvement is the makespan of its first round
-//! minus that of its last (seconds; positive means faster). Per strategy: the
-//! mean makespan by round and the improvement's mean, median and sd, and the
-//! distinct (agent, task) pairs a session tried. Tests: Shapiro-Wilk on the
-//! residuals of the one-way model `improvement ~ strategy` (each improvement
+//! ([`makespan`]); a session's improvement is the paper's, "the percentage
+//! improvement in completion times of the last round with respect to the first
+//! round": `100 (first - last) / first` ([`improvement_percent`]; positive
+//! means faster), with the same difference in seconds beside it
+//! (`improvement_s`). Per strategy: the mean makespan by round, the
+//! improvement's mean, median and sd (in percent and in seconds), and the
+//! distinct (agent, task) pairs a session tried. Tests, on the improvement in
+//! percent as the paper's: Shapiro-Wilk on the residuals of the one-way model `improvement ~ strategy` (each improvement
 //! minus its strategy's mean), and, because those need not be normal (the
 //! paper found p = 0.002), Kruskal-Wallis across the strategies with Dunn's
 //! pairwise tests, Holm-adjusted ([`crate::stats`]). A test that cannot be
@@ -29,7 +32,8 @@
 //!      s1,exploit,2,ann,weld,90\ns1,exploit,2,bob,cut,85\n",
 //! )?;
 //! let analysis = analyze(&rows)?;
-//! // Round 1 takes 100 s (ann's weld), round 2 takes 90 s: 10 s faster.
+//! // Round 1 takes 100 s (ann's weld), round 2 takes 90 s: 10 s, 10% faster.
+//! assert_eq!(analysis.sessions[0].improvement_s, Some(10.0));
 //! assert_eq!(analysis.sessions[0].improvement, Some(10.0));
 //! assert!(analysis.kruskal_wallis.result.is_none()); // one strategy only
 //! # Ok::<(), proficio::InputError>(())
@@ -43,6 +47,9 @@ use serde::{Deserialize, Serialize};
 use crate::csv::{self, line_error};
 use crate::error::InputError;
 use crate::stats::{self, KruskalWallis, ShapiroWilk, StatsError};
+
+pub mod power;
+pub mod questionnaire;
 
 /// The columns every study file has, in the order [`write_study_csv`] writes them.
 pub const COLUMNS: [&str; 6] = ["session", "strategy", "round", "agent", "task", "duration"];
@@ -286,10 +293,11 @@ pub fn write_study_csv(rows: &[StudyRow]) -> String {
 }
 
 /// The analysis's sessions as CSV, one row per session:
-/// `session,strategy,first,last,improvement,pairs` (makespans in seconds,
-/// rounded to the microsecond; `improvement` empty for a session of one round).
+/// `session,strategy,first,last,improvement,improvement_s,pairs` (makespans
+/// and `improvement_s` in seconds, `improvement` in percent, each rounded to
+/// the millionth; both improvements empty for a session of one round).
 pub fn sessions_csv(analysis: &StudyAnalysis) -> String {
-    let mut out = String::from("session,strategy,first,last,improvement,pairs\n");
+    let mut out = String::from("session,strategy,first,last,improvement,improvement_s,pairs\n");
     for s in &analysis.sessions {
         let _ = write!(
             out,
@@ -302,9 +310,20 @@ pub fn sessions_csv(analysis: &StudyAnalysis) -> String {
         if let Some(improvement) = s.improvement {
             let _ = write!(out, "{}", micro(improvement));
         }
+        out.push(',');
+        if let Some(seconds) = s.improvement_s {
+            let _ = write!(out, "{}", micro(seconds));
+        }
         let _ = writeln!(out, ",{}", s.pairs);
     }
     out
+}
+
+/// The paper's improvement of a session: `100 (first - last) / first`, the
+/// percentage by which its last round's makespan is shorter than its first's
+/// (negative when it got slower). `first` is a makespan, so positive.
+pub fn improvement_percent(first: f64, last: f64) -> f64 {
+    100.0 * (first - last) / first
 }
 
 /// Seconds rounded to the microsecond, so that sums print without binary noise.
@@ -389,8 +408,11 @@ pub struct SessionResult {
     pub first: f64,
     /// The makespan of its last round, seconds.
     pub last: f64,
-    /// `first - last` (positive: faster at the end); absent for a session of one round.
+    /// The paper's improvement, `100 (first - last) / first` in percent
+    /// (positive: faster at the end); absent for a session of one round.
     pub improvement: Option<f64>,
+    /// `first - last` in seconds; absent for a session of one round.
+    pub improvement_s: Option<f64>,
     /// The distinct (agent, task) pairs the session tried.
     pub pairs: usize,
 }
@@ -442,8 +464,11 @@ pub struct StrategyResult {
     pub sessions: usize,
     /// Mean makespan by round.
     pub by_round: Vec<RoundSummary>,
-    /// The improvement over its sessions of two or more rounds (absent when none has two).
+    /// The improvement in percent over its sessions of two or more rounds
+    /// (absent when none has two).
     pub improvement: Option<Summary>,
+    /// The same sessions' improvement in seconds.
+    pub improvement_s: Option<Summary>,
     /// The mean number of distinct (agent, task) pairs a session tried.
     pub mean_pairs: f64,
 }
@@ -474,12 +499,33 @@ pub struct StudyAnalysis {
     pub sessions: Vec<SessionResult>,
     /// The strategies, in order of first appearance.
     pub strategies: Vec<StrategyResult>,
-    /// Shapiro-Wilk on the residuals of `improvement ~ strategy`.
+    /// Shapiro-Wilk on the residuals of `improvement ~ strategy` (percent).
     pub residual_normality: Outcome<ShapiroWilk>,
     /// Kruskal-Wallis of the improvement across the strategies.
     pub kruskal_wallis: Outcome<KruskalWallis>,
     /// Dunn's pairwise tests of the improvement (Holm-adjusted).
     pub dunn: Outcome<Vec<StrategyPair>>,
+}
+
+impl StudyAnalysis {
+    /// Each strategy's improvements (percent), in order of first appearance,
+    /// leaving out strategies without a session of two or more rounds: what
+    /// the tests compare, and what [`power::between_power`] resamples.
+    pub fn improvements(&self) -> (Vec<String>, Vec<Vec<f64>>) {
+        self.strategies
+            .iter()
+            .map(|s| {
+                let values: Vec<f64> = self
+                    .sessions
+                    .iter()
+                    .filter(|x| x.strategy == s.strategy)
+                    .filter_map(|x| x.improvement)
+                    .collect();
+                (s.strategy.clone(), values)
+            })
+            .filter(|(_, v)| !v.is_empty())
+            .unzip()
+    }
 }
 
 /// The largest round makespan [`analyze`] accepts, seconds (about 30 million
@@ -546,7 +592,8 @@ pub fn analyze(rows: &[StudyRow]) -> Result<StudyAnalysis, InputError> {
             SessionResult {
                 session: first_row.session.clone(),
                 strategy: first_row.strategy.clone(),
-                improvement: (rounds.len() >= 2).then_some(first - last),
+                improvement: (rounds.len() >= 2).then(|| improvement_percent(first, last)),
+                improvement_s: (rounds.len() >= 2).then_some(first - last),
                 first,
                 last,
                 rounds,
@@ -598,6 +645,12 @@ pub fn analyze(rows: &[StudyRow]) -> Result<StudyAnalysis, InputError> {
                     })
                     .collect(),
                 improvement: Summary::of(improvement),
+                improvement_s: Summary::of(
+                    &mine
+                        .iter()
+                        .filter_map(|s| s.improvement_s)
+                        .collect::<Vec<_>>(),
+                ),
                 mean_pairs: stats::mean(&mine.iter().map(|s| s.pairs as f64).collect::<Vec<_>>()),
             }
         })
@@ -903,9 +956,11 @@ mod tests {
         assert_eq!(a.sessions.len(), 6);
         let e1 = &a.sessions[0];
         assert_eq!(
-            (e1.first, e1.last, e1.improvement),
-            (100.0, 70.0, Some(30.0))
+            (e1.first, e1.last, e1.improvement_s, e1.improvement),
+            (100.0, 70.0, Some(30.0), Some(30.0))
         );
+        // e2: 110 s to 80 s, 30 s and 300/11 percent.
+        assert!((a.sessions[1].improvement.unwrap() - 300.0 / 11.0).abs() < 1e-12);
         assert_eq!(e1.pairs, 4);
         assert_eq!(a.sessions[3].pairs, 2);
         assert_eq!(a.strategies.len(), 2);
@@ -916,45 +971,49 @@ mod tests {
         assert_eq!(explore.by_round[0].round, 1);
         assert_eq!(explore.by_round[0].mean, 110.0);
         assert!((explore.by_round[0].sd.unwrap() - 10.0).abs() < 1e-12);
-        // Improvements 30, 30, 35 and 8, 4, 2.
-        let imp = explore.improvement.unwrap();
+        // Improvements in seconds 30, 30, 35 and 8, 4, 2.
+        let imp = explore.improvement_s.unwrap();
         assert_eq!((imp.n, imp.median), (3, 30.0));
         assert!((imp.mean - 95.0 / 3.0).abs() < 1e-12);
-        let exploit = a.strategies[1].improvement.unwrap();
+        let exploit = a.strategies[1].improvement_s.unwrap();
         assert!((exploit.mean - 14.0 / 3.0).abs() < 1e-12);
         assert_eq!(exploit.median, 4.0);
+        // In percent: 30, 300/11, 35/1.2 and 8, 400/104, 200/98.
+        let percent = [
+            [30.0, 300.0 / 11.0, 35.0 / 1.2],
+            [8.0, 400.0 / 104.0, 200.0 / 98.0],
+        ];
+        for (s, p) in a.strategies.iter().zip(&percent) {
+            let imp = s.improvement.unwrap();
+            assert!((imp.mean - stats::mean(p)).abs() < 1e-12, "{imp:?}");
+            assert!((imp.median - stats::median(p)).abs() < 1e-12, "{imp:?}");
+        }
         assert_eq!(a.strategies[0].mean_pairs, 4.0);
         assert_eq!(a.strategies[1].mean_pairs, 2.0);
 
-        // Kruskal-Wallis by hand: explore's ranks 4.5, 4.5, 6 (the 30s tie), exploit's 1, 2, 3.
-        // H = (12 / 42 (15^2 / 3 + 6^2 / 3) - 21) / (1 - 6 / 210) = (27 / 7) / (34 / 35).
+        // Kruskal-Wallis by hand, on the percentages: explore's ranks 4, 5, 6,
+        // exploit's 1, 2, 3 (no ties, where the seconds tie at 30).
+        // H = 12 / 42 (15^2 / 3 + 6^2 / 3) - 21 = 27 / 7.
         let kw = a.kruskal_wallis.result.unwrap();
         assert_eq!((kw.n, kw.df), (6, 1));
-        assert!(
-            (kw.h - (27.0 / 7.0) / (34.0 / 35.0)).abs() < 1e-12,
-            "{kw:?}"
-        );
+        assert!((kw.h - 27.0 / 7.0).abs() < 1e-12, "{kw:?}");
         assert!((kw.p - libm::erfc((kw.h / 2.0).sqrt())).abs() < 1e-12);
-        // Dunn: mean ranks 5 and 2, variance 42 / 12 - 6 / 60 = 3.4, se sqrt(3.4 * 2 / 3).
+        // Dunn: mean ranks 5 and 2, variance 42 / 12 = 3.5, se sqrt(3.5 * 2 / 3).
         let dunn = a.dunn.result.unwrap();
         assert_eq!(dunn.len(), 1);
         assert_eq!(
             (dunn[0].a.as_str(), dunn[0].b.as_str()),
             ("explore", "exploit")
         );
-        assert!((dunn[0].z - 3.0 / (3.4f64 * 2.0 / 3.0).sqrt()).abs() < 1e-12);
+        assert!((dunn[0].z - 3.0 / (3.5f64 * 2.0 / 3.0).sqrt()).abs() < 1e-12);
         assert_eq!(dunn[0].p, dunn[0].p_holm);
-        // Residuals: 30 - 95/3, 30 - 95/3, 35 - 95/3, 8 - 14/3, 4 - 14/3, 2 - 14/3.
+        // Residuals: each percentage minus its strategy's mean.
         let sw = a.residual_normality.result.unwrap();
         assert_eq!(sw.n, 6);
-        let residuals = [
-            -5.0 / 3.0,
-            -5.0 / 3.0,
-            10.0 / 3.0,
-            10.0 / 3.0,
-            -2.0 / 3.0,
-            -8.0 / 3.0,
-        ];
+        let residuals: Vec<f64> = percent
+            .iter()
+            .flat_map(|p| p.iter().map(|x| x - stats::mean(p)))
+            .collect();
         let direct = stats::shapiro_wilk(&residuals).unwrap();
         assert!((sw.w - direct.w).abs() < 1e-12 && (sw.p - direct.p).abs() < 1e-12);
         assert!(a.residual_normality.reason.is_none());
@@ -1038,9 +1097,14 @@ mod tests {
         let csv = sessions_csv(&analyze(&rows).unwrap());
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines.len(), 8);
-        assert_eq!(lines[0], "session,strategy,first,last,improvement,pairs");
-        assert_eq!(lines[1], "e1,explore,100,70,30,4");
-        assert_eq!(lines[7], "\"only, one\",exploit,5,5,,1");
+        assert_eq!(
+            lines[0],
+            "session,strategy,first,last,improvement,improvement_s,pairs"
+        );
+        assert_eq!(lines[1], "e1,explore,100,70,30,30,4");
+        // 30 / 110 of 100 percent, to the millionth.
+        assert_eq!(lines[2], "e2,explore,110,80,27.272727,30,4");
+        assert_eq!(lines[7], "\"only, one\",exploit,5,5,,,1");
     }
 
     #[test]
@@ -1070,6 +1134,7 @@ mod tests {
         }
         let a = analyze(&rows).unwrap();
         assert_eq!(a.makespan_from, MakespanSource::Finish);
+        assert_eq!(a.sessions[0].improvement_s, Some(40.0));
         assert_eq!(a.sessions[0].improvement, Some(40.0));
         assert_eq!(a.strategies[0].by_round[1].sd, None);
     }

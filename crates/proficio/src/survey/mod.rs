@@ -21,7 +21,14 @@
 //! # Ok::<(), proficio::survey::SurveyError>(())
 //! ```
 
+use std::collections::HashMap;
+
 use serde::{Deserialize, Serialize};
+
+use crate::csv::line_error;
+use crate::error::InputError;
+
+pub mod synthetic;
 
 /// The number of items.
 pub const ITEM_COUNT: usize = 18;
@@ -353,6 +360,166 @@ pub fn write_survey_csv(rows: &[SurveyRow]) -> String {
     out
 }
 
+/// One person's scale scores as a survey file gives them (the input of the
+/// questionnaire analysis).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ScoredRow {
+    /// The session's label, as in the study file.
+    pub session: String,
+    /// The session's strategy.
+    pub strategy: String,
+    /// The person.
+    pub person: String,
+    /// The three scale scores.
+    pub scores: Scores,
+    /// The line of the file it came from (0 when not from a file).
+    pub line: usize,
+}
+
+/// The columns a survey file must have, in the order [`write_survey_csv`]
+/// writes them; `q1` to `q18` may follow.
+pub const SURVEY_COLUMNS: [&str; 6] = [
+    "session",
+    "strategy",
+    "person",
+    "fluency",
+    "trust",
+    "difficulty",
+];
+
+/// Parses a survey file (the console's export, [`write_survey_csv`]): the
+/// header names [`SURVEY_COLUMNS`] in any order (case-insensitive),
+/// optionally followed by the item columns `q1` to `q18`, which are read as
+/// answers 1 to 7 but not re-scored (the scores given are what is analysed,
+/// so that a lab's own scoring stands). Scores are numbers from 1 to 7; a
+/// person answers once per session; a session has one strategy. Every error
+/// names the line.
+pub fn parse_survey_csv(text: &str) -> Result<Vec<ScoredRow>, InputError> {
+    let records = crate::csv::records(text)?;
+    let Some((header, records)) = records.split_first() else {
+        return Err(line_error(
+            1,
+            format!(
+                "the file is empty (expected the header `{}`)",
+                SURVEY_COLUMNS.join(",")
+            ),
+        ));
+    };
+    let mut index: HashMap<String, usize> = HashMap::new();
+    for (i, name) in header.fields.iter().enumerate() {
+        let name = name.to_ascii_lowercase();
+        let item = name
+            .strip_prefix('q')
+            .and_then(|n| n.parse::<usize>().ok())
+            .is_some_and(|n| (1..=ITEM_COUNT).contains(&n));
+        if !SURVEY_COLUMNS.contains(&name.as_str()) && !item {
+            return Err(line_error(
+                header.line,
+                format!(
+                    "unknown column `{name}` in the header (the columns are {} and optionally \
+                     q1 to q{ITEM_COUNT})",
+                    SURVEY_COLUMNS.join(",")
+                ),
+            ));
+        }
+        if index.insert(name.clone(), i).is_some() {
+            return Err(line_error(
+                header.line,
+                format!("column `{name}` appears twice in the header"),
+            ));
+        }
+    }
+    if let Some(missing) = SURVEY_COLUMNS.iter().find(|c| !index.contains_key(**c)) {
+        return Err(line_error(
+            header.line,
+            format!("the header has no column `{missing}`"),
+        ));
+    }
+    let mut rows = Vec::with_capacity(records.len());
+    let mut seen: HashMap<(String, String), usize> = HashMap::new();
+    let mut strategy_of: HashMap<String, (String, usize)> = HashMap::new();
+    let (low, high) = ANSWER_RANGE;
+    for record in records {
+        let (line, fields) = (record.line, &record.fields);
+        if fields.len() != header.fields.len() {
+            return Err(line_error(
+                line,
+                format!(
+                    "expected {} fields, found {}",
+                    header.fields.len(),
+                    fields.len()
+                ),
+            ));
+        }
+        let text = |name: &str| fields[index[name]].clone();
+        for name in ["session", "strategy", "person"] {
+            if text(name).is_empty() {
+                return Err(line_error(line, format!("the {name} is empty")));
+            }
+        }
+        let score = |scale: Scale| -> Result<f64, InputError> {
+            let raw = &fields[index[scale.as_str()]];
+            match raw.parse::<f64>() {
+                Ok(v) if (f64::from(low)..=f64::from(high)).contains(&v) => Ok(v),
+                _ => Err(line_error(
+                    line,
+                    format!(
+                        "{} `{raw}` is not a score from {low} to {high}",
+                        scale.as_str()
+                    ),
+                )),
+            }
+        };
+        let scores = Scores {
+            fluency: score(Scale::Fluency)?,
+            trust: score(Scale::Trust)?,
+            difficulty: score(Scale::Difficulty)?,
+        };
+        for n in 1..=ITEM_COUNT {
+            if let Some(&column) = index.get(&format!("q{n}")) {
+                let raw = &fields[column];
+                if !raw.is_empty() && !raw.parse::<u8>().is_ok_and(|a| (low..=high).contains(&a)) {
+                    return Err(line_error(
+                        line,
+                        format!("q{n} `{raw}` is not an answer from {low} to {high}"),
+                    ));
+                }
+            }
+        }
+        let (session, person, strategy) = (text("session"), text("person"), text("strategy"));
+        if let Some(first) = seen.insert((session.clone(), person.clone()), line) {
+            return Err(line_error(
+                line,
+                format!("`{person}` answered for session `{session}` already, at line {first}"),
+            ));
+        }
+        let (known, first) = strategy_of
+            .entry(session.clone())
+            .or_insert((strategy.clone(), line))
+            .clone();
+        if known != strategy {
+            return Err(line_error(
+                line,
+                format!(
+                    "session `{session}` has strategy `{strategy}` here but `{known}` at line \
+                     {first}"
+                ),
+            ));
+        }
+        rows.push(ScoredRow {
+            session,
+            strategy,
+            person,
+            scores,
+            line,
+        });
+    }
+    if rows.is_empty() {
+        return Err(line_error(header.line, "the file has a header but no rows"));
+    }
+    Ok(rows)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -421,5 +588,60 @@ mod tests {
         assert!(row.starts_with("\"3 pilot, day 1\",exploit,alex,"), "{row}");
         assert_eq!(row.split(',').count(), 3 + 1 + 3 + ITEM_COUNT);
         assert!(lines.next().is_none());
+        // And it reads back, with the scores it wrote.
+        let read = parse_survey_csv(&text).unwrap();
+        assert_eq!(read.len(), 1);
+        assert_eq!(read[0].session, "3 pilot, day 1");
+        let scores = score(&rows[0].answers);
+        assert!((read[0].scores.trust - scores.trust).abs() < 5e-5);
+        assert_eq!(read[0].line, 2);
+    }
+
+    #[test]
+    fn bad_survey_files_are_named_by_line() {
+        let header = "session,strategy,person,fluency,trust,difficulty";
+        let cases = [
+            ("", "line 1: the file is empty"),
+            (
+                "session,strategy,person,fluency,trust\n",
+                "line 1: the header has no column `difficulty`",
+            ),
+            (
+                "session,strategy,person,fluency,trust,difficulty,mood\n",
+                "line 1: unknown column `mood`",
+            ),
+            (
+                &format!("{header}\n"),
+                "line 1: the file has a header but no rows",
+            ),
+            (
+                &format!("{header}\ns,x,ann,8,4,4\n"),
+                "line 2: fluency `8` is not a score",
+            ),
+            (
+                &format!("{header}\ns,x,,4,4,4\n"),
+                "line 2: the person is empty",
+            ),
+            (
+                &format!("{header}\ns,x,ann,4,4\n"),
+                "line 2: expected 6 fields, found 5",
+            ),
+            (
+                &format!("{header}\ns,x,ann,4,4,4\ns,x,ann,5,5,5\n"),
+                "line 3: `ann` answered for session `s` already, at line 2",
+            ),
+            (
+                &format!("{header}\ns,x,ann,4,4,4\ns,y,bob,5,5,5\n"),
+                "line 3: session `s` has strategy `y` here but `x` at line 2",
+            ),
+            (
+                &format!("{header},q3\ns,x,ann,4,4,4,9\n"),
+                "line 2: q3 `9` is not an answer",
+            ),
+        ];
+        for (text, expected) in cases {
+            let message = parse_survey_csv(text).unwrap_err().to_string();
+            assert!(message.starts_with(expected), "{text:?}: {message}");
+        }
     }
 }
