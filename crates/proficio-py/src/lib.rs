@@ -1014,7 +1014,8 @@ fn analyze_study(py: Python<'_>, data: &str, survey: Option<&str>) -> PyResult<P
     let mut value = serde_json::to_value(&analysis)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     if let Some(survey) = survey {
-        let answers = proficio::survey::parse_survey_csv(survey).map_err(located(Some("survey")))?;
+        let answers =
+            proficio::survey::parse_survey_csv(survey).map_err(located(Some("survey")))?;
         let q = proficio::study::questionnaire::analyze_questionnaire(&rows, &answers)
             .map_err(located(Some("survey")))?;
         value["questionnaire"] = serde_json::to_value(&q)

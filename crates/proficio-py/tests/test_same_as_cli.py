@@ -169,3 +169,48 @@ def test_an_experiment_refuses_unknown_settings(tmp_path):
         proficio.experiment("boundary", tmp_path)
     with pytest.raises(proficio.InputError, match="--sessions must be at least 3"):
         proficio.experiment("study", tmp_path, sessions=2)
+
+
+def test_study_power_is_the_commands(cli, examples):
+    data = (examples / "study-example.csv").read_text()
+    ours = proficio.study_power(data, sessions=[3, 9], replicates=300, seed=4)
+    theirs = cli_json(cli, "study", "power", examples / "study-example.csv",
+                      "--sessions", "3,9", "--replicates", 300, "--seed", 4, "--json")
+    assert [s["sessions"] for s in ours["sizes"]] == [3, 9]
+    for size, row in zip(ours["sizes"], theirs):
+        assert size["power"] == row["power"] and size["se"] == row["se"]
+        assert size["pairs"] == row["pairs"]
+    assert ours["reached"][0]["test"] == "overall"
+    with pytest.raises(proficio.InputError, match="alpha must lie in"):
+        proficio.study_power(data, alpha=2.0)
+    with pytest.raises(proficio.InputError, match="data: line 1"):
+        proficio.study_power("nonsense\n")
+
+
+def test_analyze_study_with_a_survey_is_the_commands(cli, examples, tmp_path):
+    # The simulated study's files: its sessions and their synthetic questionnaires.
+    report = proficio.experiment("study", tmp_path, sessions=3, rounds=2, generations=5,
+                                 no_replan=True, no_sweep=True)
+    assert "H2 to H4" in report.read_text()
+    data = (tmp_path / "sessions.csv").read_text()
+    survey = (tmp_path / "survey.csv").read_text()
+    ours = proficio.analyze_study(data, survey=survey)
+    theirs = cli_json(cli, "study", "analyze", tmp_path / "sessions.csv",
+                      "--survey", tmp_path / "survey.csv", "--json")
+    assert ours == theirs
+    assert [s["hypothesis"] for s in ours["questionnaire"]["scales"]] == ["H2", "H3", "H4"]
+    assert "questionnaire" not in proficio.analyze_study(data)
+
+
+def test_the_power_experiment_from_python_is_the_commands(cli, tmp_path):
+    options = dict(teams=3, rounds=2, generations=5, sessions=[3, 5], replicates=100,
+                   strategies=["exploit", "annealed"])
+    proficio.experiment("power", tmp_path / "py", **options)
+    status, _, err = cli("experiment", "power", "--out", tmp_path / "cli", "--teams", 3,
+                         "--rounds", 2, "--generations", 5, "--sessions", "3,5",
+                         "--replicates", 100, "--strategies", "exploit,annealed")
+    assert status == 0, err
+    for name in ["power.csv", "sessions.csv", "power.svg"]:
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    with pytest.raises(proficio.InputError, match="unknown strategy `greedy`"):
+        proficio.experiment("power", tmp_path, strategies=["greedy", "exploit"])
