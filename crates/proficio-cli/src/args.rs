@@ -458,23 +458,42 @@ fn survey_effect(text: &str) -> Result<(String, proficio::survey::Scale, f64), S
     Ok((strategy.to_string(), scale, points))
 }
 
-/// Arguments of `study power`.
+/// How a power analysis resamples (`study power`, `experiment power`).
 #[derive(Debug, Args)]
-pub struct StudyPowerArgs {
-    /// The study CSV, one row per job (`-` for standard input).
-    pub data: String,
+pub struct PowerArgs {
     /// Numbers of sessions per strategy to try, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "10,20,40,80")]
     pub sessions: Vec<usize>,
     /// The tests' level.
     #[arg(long, default_value_t = 0.05)]
     pub alpha: f64,
-    /// Bootstrap replicates per size.
+    /// Bootstrap replicates per size (and design).
     #[arg(long, default_value_t = 2000)]
     pub replicates: usize,
-    /// Seed of the resampling.
+    /// Seed of the resampling (and of `experiment power`'s teams: team i uses seed + i).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+}
+
+impl PowerArgs {
+    /// The library's settings.
+    pub fn settings(&self) -> proficio::study::power::PowerSettings {
+        proficio::study::power::PowerSettings {
+            sessions: self.sessions.clone(),
+            alpha: self.alpha,
+            replicates: self.replicates,
+            seed: self.seed,
+        }
+    }
+}
+
+/// Arguments of `study power`.
+#[derive(Debug, Args)]
+pub struct StudyPowerArgs {
+    /// The study CSV, one row per job (`-` for standard input).
+    pub data: String,
+    #[command(flatten)]
+    pub power: PowerArgs,
     /// Print one JSON object per size instead of tables.
     #[arg(long)]
     pub json: bool,
@@ -503,9 +522,6 @@ pub struct PowerExperimentArgs {
     /// Simulated teams, each run under every strategy.
     #[arg(long, default_value_t = 30)]
     pub teams: usize,
-    /// Numbers of sessions per strategy to try, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "10,20,40,80")]
-    pub sessions: Vec<usize>,
     /// Rounds per session.
     #[arg(long, default_value_t = 5)]
     pub rounds: u32,
@@ -521,15 +537,8 @@ pub struct PowerExperimentArgs {
     /// Cross-training in the simulated people, in [0, 1]; the model is told it.
     #[arg(long, default_value_t = 0.0)]
     pub transfer: f64,
-    /// The tests' level.
-    #[arg(long, default_value_t = 0.05)]
-    pub alpha: f64,
-    /// Bootstrap replicates per size and design.
-    #[arg(long, default_value_t = 2000)]
-    pub replicates: usize,
-    /// Seed of the teams (team i uses seed + i) and of the resampling.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    #[command(flatten)]
+    pub power: PowerArgs,
 }
 
 /// Arguments of `experiment bound`.

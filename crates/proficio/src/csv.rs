@@ -30,6 +30,60 @@ pub fn line_error(line: usize, message: impl Into<String>) -> InputError {
     }
 }
 
+impl Record {
+    /// Checks that the record has as many fields as `header`, naming its
+    /// line and the header's columns otherwise.
+    pub fn check_width(&self, header: &Record) -> Result<(), InputError> {
+        if self.fields.len() == header.fields.len() {
+            return Ok(());
+        }
+        Err(line_error(
+            self.line,
+            format!(
+                "expected {} fields ({}), found {}",
+                header.fields.len(),
+                header.fields.join(","),
+                self.fields.len()
+            ),
+        ))
+    }
+}
+
+/// The columns of a header record by lower-cased name: every name must be
+/// `known` and appear once, and every name of `required` must be there;
+/// `expected` says what the columns are, for the messages (`the columns are
+/// ...`). Errors name the header's line.
+pub fn header_index(
+    header: &Record,
+    known: &dyn Fn(&str) -> bool,
+    required: &[&str],
+    expected: &str,
+) -> Result<std::collections::HashMap<String, usize>, InputError> {
+    let mut index = std::collections::HashMap::new();
+    for (i, name) in header.fields.iter().enumerate() {
+        let name = name.to_ascii_lowercase();
+        if !known(&name) {
+            return Err(line_error(
+                header.line,
+                format!("unknown column `{name}` in the header ({expected})"),
+            ));
+        }
+        if index.insert(name.clone(), i).is_some() {
+            return Err(line_error(
+                header.line,
+                format!("column `{name}` appears twice in the header"),
+            ));
+        }
+    }
+    if let Some(missing) = required.iter().find(|c| !index.contains_key(**c)) {
+        return Err(line_error(
+            header.line,
+            format!("the header has no column `{missing}` ({expected})"),
+        ));
+    }
+    Ok(index)
+}
+
 /// Splits CSV text into its non-blank records.
 pub fn records(text: &str) -> Result<Vec<Record>, InputError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);

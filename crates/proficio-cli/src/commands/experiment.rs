@@ -144,10 +144,10 @@ fn power(args: &PowerExperimentArgs) -> PowerExperiment {
         spread: args.spread,
         shared: args.shared,
         transfer: args.transfer,
-        sessions: args.sessions.clone(),
-        alpha: args.alpha,
-        replicates: args.replicates,
-        seed: args.seed,
+        sessions: args.power.sessions.clone(),
+        alpha: args.power.alpha,
+        replicates: args.power.replicates,
+        seed: args.power.seed,
     }
 }
 

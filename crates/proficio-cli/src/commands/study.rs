@@ -13,7 +13,7 @@ use proficio_lab::study_report::{
     normality_text, p_text, pair_text, round_cell, round_numbers, seconds, write_study_report,
 };
 
-use proficio::study::power::{PowerAnalysis, PowerSettings, between_power, progress_steps};
+use proficio::study::power::{PowerAnalysis, between_power, progress_steps};
 use proficio_lab::Progress as _;
 use proficio_lab::power::{POWER_PLOT, needed_text, power_error, write_power_report};
 
@@ -34,12 +34,7 @@ pub fn run(command: &StudyCommand) -> Result<(), Failure> {
 }
 
 fn power(args: &StudyPowerArgs) -> Result<(), Failure> {
-    let settings = PowerSettings {
-        sessions: args.sessions.clone(),
-        alpha: args.alpha,
-        replicates: args.replicates,
-        seed: args.seed,
-    };
+    let settings = args.power.settings();
     // Settings first, so that a bad flag is reported whatever the file holds.
     settings.check().map_err(power_error)?;
     let text = read_text(&args.data)?;
@@ -439,6 +434,20 @@ fn tables(analysis: &StudyAnalysis) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_power_flags_default_to_the_librarys_settings() {
+        use clap::Parser;
+        let cli = crate::args::Cli::try_parse_from(["proficio", "study", "power", "x.csv"])
+            .expect("the arguments parse");
+        let crate::args::Command::Study(StudyCommand::Power(args)) = cli.command else {
+            unreachable!("study power was parsed")
+        };
+        assert_eq!(
+            args.power.settings(),
+            proficio::study::power::PowerSettings::default()
+        );
+    }
 
     #[test]
     fn the_tables_hold_the_tests() {

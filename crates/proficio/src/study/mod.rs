@@ -186,45 +186,19 @@ pub fn parse_study_csv(text: &str) -> Result<Vec<StudyRow>, InputError> {
         "the columns are {} and optionally {FINISH_COLUMN}",
         COLUMNS.join(",")
     );
-    let mut index: HashMap<String, usize> = HashMap::new();
-    for (i, name) in header.fields.iter().enumerate() {
-        let name = name.to_ascii_lowercase();
-        if !COLUMNS.contains(&name.as_str()) && name != FINISH_COLUMN {
-            return Err(line_error(
-                header.line,
-                format!("unknown column `{name}` in the header ({expected})"),
-            ));
-        }
-        if index.insert(name.clone(), i).is_some() {
-            return Err(line_error(
-                header.line,
-                format!("column `{name}` appears twice in the header"),
-            ));
-        }
-    }
-    if let Some(missing) = COLUMNS.iter().find(|c| !index.contains_key(**c)) {
-        return Err(line_error(
-            header.line,
-            format!("the header has no column `{missing}` ({expected})"),
-        ));
-    }
+    let index = csv::header_index(
+        header,
+        &|name| COLUMNS.contains(&name) || name == FINISH_COLUMN,
+        &COLUMNS,
+        &expected,
+    )?;
     let column = |name: &str| index[name];
     let finish_column = index.get(FINISH_COLUMN).copied();
     let mut rows = Vec::with_capacity(records.len());
     let mut lines = Vec::with_capacity(records.len());
     for record in records {
+        record.check_width(header)?;
         let (line, fields) = (record.line, &record.fields);
-        if fields.len() != header.fields.len() {
-            return Err(line_error(
-                line,
-                format!(
-                    "expected {} fields ({}), found {}",
-                    header.fields.len(),
-                    header.fields.join(","),
-                    fields.len()
-                ),
-            ));
-        }
         let text = |name: &str| fields[column(name)].clone();
         let round_text = &fields[column("round")];
         let round: u32 = round_text

@@ -32,7 +32,7 @@ use serde::Serialize;
 
 use super::{Outcome, StudyRow};
 use crate::error::InputError;
-use crate::stats::{self, ShapiroWilk};
+use crate::stats::{self, FTest, Levene, ShapiroWilk};
 use crate::survey::{Scale, ScoredRow};
 
 /// One fixed effect of a fitted model.
@@ -44,19 +44,6 @@ pub struct FixedEffect {
     pub estimate: f64,
     /// Its standard error.
     pub se: f64,
-}
-
-/// An F test.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct FTest {
-    /// The statistic.
-    pub f: f64,
-    /// Numerator degrees of freedom.
-    pub df1: f64,
-    /// Denominator degrees of freedom (Satterthwaite's, for the mixed model).
-    pub df2: f64,
-    /// Its p-value.
-    pub p: f64,
 }
 
 /// The fitted mixed model of one scale.
@@ -72,19 +59,6 @@ pub struct MixedModel {
     pub reml_criterion: f64,
     /// The F test that every strategy term is 0; absent with one strategy.
     pub strategy: Option<FTest>,
-}
-
-/// Levene's test.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct LeveneTest {
-    /// The statistic.
-    pub f: f64,
-    /// Degrees of freedom (strategies - 1, people - strategies).
-    pub df1: f64,
-    /// The second degrees of freedom.
-    pub df2: f64,
-    /// Its p-value.
-    pub p: f64,
 }
 
 /// One pair of Tukey's HSD.
@@ -146,7 +120,7 @@ pub struct ScaleAnalysis {
     /// Shapiro-Wilk on the model's residuals.
     pub residual_normality: Outcome<ShapiroWilk>,
     /// Levene's test across strategies.
-    pub levene: Outcome<LeveneTest>,
+    pub levene: Outcome<Levene>,
     /// Tukey's HSD between strategies.
     pub tukey: Outcome<Vec<TukeyComparison>>,
     /// The paper's figures for this hypothesis.
@@ -409,15 +383,7 @@ fn mixed_model(
     let group: Vec<usize> = respondents.iter().map(|r| r.session).collect();
     match stats::random_intercept_reml(scores, &x, &group) {
         Ok(fit) => {
-            let strategy = (!strategy_columns.is_empty()).then(|| {
-                let t = fit.f_test(&strategy_columns);
-                FTest {
-                    f: t.f,
-                    df1: t.df1,
-                    df2: t.df2,
-                    p: t.p,
-                }
-            });
+            let strategy = (!strategy_columns.is_empty()).then(|| fit.f_test(&strategy_columns));
             let normality = match stats::shapiro_wilk(&fit.residuals) {
                 Ok(sw) => Outcome::computed(sw),
                 Err(e) => Outcome::absent(not_computed(e)),
@@ -442,15 +408,10 @@ fn mixed_model(
     }
 }
 
-fn levene(groups: &[Vec<f64>]) -> Outcome<LeveneTest> {
+fn levene(groups: &[Vec<f64>]) -> Outcome<Levene> {
     let slices: Vec<&[f64]> = groups.iter().map(Vec::as_slice).collect();
     match stats::levene(&slices) {
-        Ok(l) => Outcome::computed(LeveneTest {
-            f: l.f,
-            df1: l.df1,
-            df2: l.df2,
-            p: l.p,
-        }),
+        Ok(l) => Outcome::computed(l),
         Err(e) => Outcome::absent(not_computed(e)),
     }
 }

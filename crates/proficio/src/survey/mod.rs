@@ -405,52 +405,27 @@ pub fn parse_survey_csv(text: &str) -> Result<Vec<ScoredRow>, InputError> {
             ),
         ));
     };
-    let mut index: HashMap<String, usize> = HashMap::new();
-    for (i, name) in header.fields.iter().enumerate() {
-        let name = name.to_ascii_lowercase();
-        let item = name
-            .strip_prefix('q')
+    let is_item = |name: &str| {
+        name.strip_prefix('q')
             .and_then(|n| n.parse::<usize>().ok())
-            .is_some_and(|n| (1..=ITEM_COUNT).contains(&n));
-        if !SURVEY_COLUMNS.contains(&name.as_str()) && !item {
-            return Err(line_error(
-                header.line,
-                format!(
-                    "unknown column `{name}` in the header (the columns are {} and optionally \
-                     q1 to q{ITEM_COUNT})",
-                    SURVEY_COLUMNS.join(",")
-                ),
-            ));
-        }
-        if index.insert(name.clone(), i).is_some() {
-            return Err(line_error(
-                header.line,
-                format!("column `{name}` appears twice in the header"),
-            ));
-        }
-    }
-    if let Some(missing) = SURVEY_COLUMNS.iter().find(|c| !index.contains_key(**c)) {
-        return Err(line_error(
-            header.line,
-            format!("the header has no column `{missing}`"),
-        ));
-    }
+            .is_some_and(|n| (1..=ITEM_COUNT).contains(&n))
+    };
+    let index = crate::csv::header_index(
+        header,
+        &|name| SURVEY_COLUMNS.contains(&name) || is_item(name),
+        &SURVEY_COLUMNS,
+        &format!(
+            "the columns are {} and optionally q1 to q{ITEM_COUNT}",
+            SURVEY_COLUMNS.join(",")
+        ),
+    )?;
     let mut rows = Vec::with_capacity(records.len());
     let mut seen: HashMap<(String, String), usize> = HashMap::new();
     let mut strategy_of: HashMap<String, (String, usize)> = HashMap::new();
     let (low, high) = ANSWER_RANGE;
     for record in records {
+        record.check_width(header)?;
         let (line, fields) = (record.line, &record.fields);
-        if fields.len() != header.fields.len() {
-            return Err(line_error(
-                line,
-                format!(
-                    "expected {} fields, found {}",
-                    header.fields.len(),
-                    fields.len()
-                ),
-            ));
-        }
         let text = |name: &str| fields[index[name]].clone();
         for name in ["session", "strategy", "person"] {
             if text(name).is_empty() {
@@ -624,7 +599,7 @@ mod tests {
             ),
             (
                 &format!("{header}\ns,x,ann,4,4\n"),
-                "line 2: expected 6 fields, found 5",
+                "line 2: expected 6 fields (session,strategy,person,fluency,trust,difficulty), found 5",
             ),
             (
                 &format!("{header}\ns,x,ann,4,4,4\ns,x,ann,5,5,5\n"),
