@@ -307,8 +307,11 @@ pub struct SolveArgs {
     /// The makespan term.
     #[arg(long, value_enum, default_value_t = MakespanArg::Bound)]
     pub makespan: MakespanArg,
-    /// How the risk is split over the deadlines when judging robustness.
-    #[arg(long, value_enum, default_value_t = AllocationArg::Uniform)]
+    /// How the risk is split over the deadlines when judging robustness:
+    /// optimized (the default: robust when some split meets every deadline,
+    /// still a guarantee at the risk by Boole's inequality) or uniform (the
+    /// paper's equal shares). The summary says which was used.
+    #[arg(long, value_enum, default_value_t = AllocationArg::Optimized)]
     pub risk_allocation: AllocationArg,
     /// Candidates kept per generation.
     #[arg(long, default_value_t = 24)]

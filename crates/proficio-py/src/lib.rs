@@ -399,7 +399,7 @@ fn montecarlo_makespans(
 /// Searches for a schedule as `proficio solve` does (same options, same
 /// result for the same seed and generations).
 #[pyfunction]
-#[pyo3(signature = (problem, lambda_ = 0.0, time_limit = 10.0, generations = None, seed = 0, start = None, pin = Vec::new(), population = 24, makespan = "bound", risk_allocation = "uniform", cp_start_jobs = proficio::search::solve::CP_START_JOBS, cp_repair_jobs = proficio::search::solve::CP_REPAIR_JOBS))]
+#[pyo3(signature = (problem, lambda_ = 0.0, time_limit = 10.0, generations = None, seed = 0, start = None, pin = Vec::new(), population = 24, makespan = "bound", risk_allocation = "optimized", cp_start_jobs = proficio::search::solve::CP_START_JOBS, cp_repair_jobs = proficio::search::solve::CP_REPAIR_JOBS))]
 fn solve(
     py: Python<'_>,
     problem: &Problem,

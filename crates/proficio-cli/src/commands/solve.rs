@@ -173,15 +173,17 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     if evaluation.robust {
         writeln!(
             err,
-            "robust: every deadline is met with probability at least {}",
-            1.0 - problem.risk()
+            "robust: every deadline is met with probability at least {} (risk split {})",
+            1.0 - problem.risk(),
+            allocation_text(allocation)
         )?;
     } else {
         writeln!(
             err,
-            "NOT ROBUST: no schedule found meets every deadline at risk {}; the best one found \
-             is printed. Deadlines it misses:",
-            problem.risk()
+            "NOT ROBUST: no schedule found meets every deadline at risk {} (risk split {}); the \
+             best one found is printed. Deadlines it misses:",
+            problem.risk(),
+            allocation_text(allocation)
         )?;
         for at_risk in deadlines_at_risk(&problem, &plan, &evaluation, &options.bound) {
             let mut line = format!(
@@ -198,6 +200,14 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// How the risk was split, in words for the summary.
+fn allocation_text(allocation: RiskAllocation) -> &'static str {
+    match allocation {
+        RiskAllocation::Optimized => "optimized: shares moved to the tight deadlines",
+        RiskAllocation::Uniform => "uniform: equal shares",
+    }
 }
 
 /// The `by` of an absolute deadline (0 for a relative one).

@@ -129,7 +129,7 @@ def solve(
     pin: Sequence[str] = (),
     population: int = 24,
     makespan: str = "bound",
-    risk_allocation: str = "uniform",
+    risk_allocation: str = "optimized",
     cp_start_jobs: int = 20,
     cp_repair_jobs: int = 60,
 ) -> Schedule: ...

@@ -73,9 +73,21 @@ pub struct Candidate {
 /// started at time 0.
 fn critical_chain(plan: &crate::timing::Plan, start: &[f64], finish: &[f64]) -> Vec<JobId> {
     let n = plan.len();
-    let Some(mut s) = (0..n).max_by(|&a, &b| finish[a].total_cmp(&finish[b])) else {
+    let Some(last) = (0..n).max_by(|&a, &b| finish[a].total_cmp(&finish[b])) else {
         return Vec::new();
     };
+    chain_into(plan, start, finish, last)
+}
+
+/// The chain of jobs that releases slot `s` (itself first): repeatedly the
+/// input whose finish plus wait equals the start, back to a job that
+/// started with nothing holding it.
+fn chain_into(
+    plan: &crate::timing::Plan,
+    start: &[f64],
+    finish: &[f64],
+    mut s: usize,
+) -> Vec<JobId> {
     let mut chain = vec![plan.job(s)];
     loop {
         let (inputs, waits) = plan.inputs(s);
@@ -149,6 +161,9 @@ pub struct Evolution {
     /// Large-neighbourhood repair of the best schedule by the CP engine
     /// (`None`: mutations only).
     pub repair: Option<Repair>,
+    /// While the best schedule misses a deadline, a repair aimed at it
+    /// ([`rescue_neighbourhood`]); `None`: none.
+    pub rescue: Option<Repair>,
 }
 
 /// Large-neighbourhood search inside the evolution: every `every`
@@ -185,6 +200,7 @@ impl Default for Evolution {
             tournament: 3,
             deadline: None,
             repair: None,
+            rescue: None,
         }
     }
 }
@@ -822,6 +838,94 @@ impl Evolution {
     }
 }
 
+impl Evolution {
+    /// One repair of `best` aimed at the deadline it misses most
+    /// ([`rescue_neighbourhood`]), within the search's deadline.
+    fn rescued(
+        &self,
+        problem: &SearchProblem<'_>,
+        best: &Candidate,
+        rescue: &Repair,
+    ) -> Option<Vec<Vec<JobId>>> {
+        let mut time = Duration::from_secs_f64(rescue.seconds);
+        if let Some(deadline) = self.deadline {
+            time = time.min(deadline.saturating_duration_since(Instant::now()));
+        }
+        if time.is_zero() {
+            return None;
+        }
+        let free = rescue_neighbourhood(problem, &best.schedule, rescue.size)?;
+        let config = CpConfig {
+            durations: rescue.surrogate,
+            time_limit: time,
+            warm_start: None,
+            pinned: problem.pinned.clone(),
+            step_limit: Some(rescue.steps),
+        };
+        cp::rescue(problem.problem, &best.schedule, &free, &config)
+            .map(|schedule| schedule.lists().to_vec())
+    }
+}
+
+/// The jobs to free for a repair aimed at the deadline `schedule` misses
+/// most (the smallest margin of the bound): the chain of jobs that releases
+/// the deadline's job under nominal durations (for a relative deadline, the
+/// job that closes its window), then the other jobs of the agents on that
+/// chain that start before the deadline's job finishes, nearest to it first,
+/// up to `size` jobs in all. `None` when every deadline is met.
+///
+/// A deadline that no mutation meets is usually held up by a chain: the
+/// job's own agent busy with earlier work, or a predecessor on another agent
+/// that starts late. Freeing that chain and the agents it crosses lets the
+/// CP engine reorder exactly what delays the job, while the rest of the
+/// schedule, and so most of its makespan, stays as it is.
+pub fn rescue_neighbourhood(
+    problem: &SearchProblem<'_>,
+    schedule: &Schedule,
+    size: usize,
+) -> Option<Vec<JobId>> {
+    let plan = crate::timing::Plan::new(problem.problem, schedule);
+    let mut scorer = Scorer::default();
+    let score = scorer.score_plan(problem.problem, schedule, &plan, &problem.objective);
+    if score.robust || plan.deadlines().is_empty() {
+        return None;
+    }
+    let missed = scorer
+        .workspace()
+        .margin
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1).then(a.0.cmp(&b.0)))
+        .map(|(d, _)| d)?;
+    let slot = match plan.deadlines()[missed] {
+        crate::timing::SlotDeadline::Absolute { slot, .. } => slot as usize,
+        crate::timing::SlotDeadline::Relative { to, .. } => to as usize,
+    };
+    let (start, finish) = scorer.nominal_times();
+    let mut free = chain_into(&plan, start, finish, slot);
+    free.truncate(size.max(1));
+    let by = finish[slot];
+    let mut agents: Vec<crate::ids::AgentId> = free.iter().map(|&j| schedule.agent_of(j)).collect();
+    agents.sort();
+    agents.dedup();
+    let mut around: Vec<(f64, JobId)> = agents
+        .iter()
+        .flat_map(|&a| schedule.jobs_of(a).iter().copied())
+        .filter(|j| !free.contains(j))
+        .filter(|&j| start[plan.slot(j)] < by)
+        .map(|j| ((by - start[plan.slot(j)]).abs(), j))
+        .collect();
+    around.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    for (_, j) in around {
+        if free.len() >= size {
+            break;
+        }
+        free.push(j);
+    }
+    free.sort();
+    Some(free)
+}
+
 impl SearchMethod for Evolution {
     fn set_deadline(&mut self, deadline: Option<Instant>) {
         self.deadline = deadline;
@@ -909,6 +1013,12 @@ impl SearchMethod for Evolution {
         {
             children.extend(self.repaired(problem, state.best(), &repair, &mut rng));
         }
+        if let Some(rescue) = self.rescue
+            && !state.best().score.robust
+            && state.generation.is_multiple_of(rescue.every.max(1))
+        {
+            children.extend(self.rescued(problem, state.best(), &rescue));
+        }
         // Screen only once the population is full of robust schedules: then a
         // child must beat the worst of them to enter.
         let cap = self.population.max(1);
@@ -950,6 +1060,60 @@ mod tests {
             objective: Objective::default(),
             pinned: Vec::new(),
         }
+    }
+
+    /// Two people who each take 10 s a job, six jobs, and a deadline that
+    /// only the first job on an agent can meet: job `j6` by 12 s.
+    fn one_tight_deadline() -> Problem {
+        Problem::from_json(
+            r#"{"version": 1, "risk": 0.05,
+                "agents": [{"id": "a", "kind": "human"}, {"id": "b", "kind": "human"}],
+                "skills": [{"agent": "a", "task": "t", "c": 10, "k": 0, "beta": 0, "sd": 0},
+                           {"agent": "b", "task": "t", "c": 10, "k": 0, "beta": 0, "sd": 0}],
+                "jobs": [{"id": "j1", "task": "t"}, {"id": "j2", "task": "t"},
+                         {"id": "j3", "task": "t"}, {"id": "j4", "task": "t"},
+                         {"id": "j5", "task": "t"}, {"id": "j6", "task": "t"}],
+                "deadlines": [{"job": "j6", "by": 12}]}"#,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_rescue_frees_the_chain_that_holds_up_the_missed_deadline() {
+        let problem = one_tight_deadline();
+        let job = |name: &str| problem.job_by_name(name).unwrap();
+        // a: j1 j2 j3; b: j4 j5 j6, so j6 finishes at 30 s.
+        let missing = Schedule::new(
+            &problem,
+            vec![
+                vec![job("j1"), job("j2"), job("j3")],
+                vec![job("j4"), job("j5"), job("j6")],
+            ],
+        )
+        .unwrap();
+        let sp = unpinned(&problem);
+        let free = rescue_neighbourhood(&sp, &missing, 16).unwrap();
+        // The chain into j6 is b's list: j6, j5, j4 (a's jobs do not hold it up).
+        assert_eq!(free, vec![job("j4"), job("j5"), job("j6")]);
+        // A size of 2 keeps the two nearest the deadline's job.
+        assert_eq!(
+            rescue_neighbourhood(&sp, &missing, 2).unwrap(),
+            vec![job("j5"), job("j6")]
+        );
+        // The CP engine reorders the freed jobs so that j6 goes first.
+        let config = CpConfig {
+            durations: Surrogate::Mean,
+            time_limit: Duration::from_secs(5),
+            warm_start: None,
+            pinned: Vec::new(),
+            step_limit: Some(3_000),
+        };
+        let rescued = cp::rescue(&problem, &missing, &free, &config).unwrap();
+        assert_eq!(rescued.position_of(job("j6")), 0);
+        let score = Scorer::default().score(&problem, &rescued, &sp.objective);
+        assert!(score.robust);
+        // A schedule that meets its deadlines needs no rescue.
+        assert!(rescue_neighbourhood(&sp, &rescued, 16).is_none());
     }
 
     #[test]

@@ -36,18 +36,27 @@ pub struct Objective {
     pub lambda: f64,
     /// What `z1` measures.
     pub makespan: MakespanMode,
-    /// How the risk is split over the deadlines when judging robustness.
+    /// How the risk is split over the deadlines when judging robustness
+    /// (optimized by default: see [`Objective::default`]).
     pub allocation: RiskAllocation,
     /// The bound's settings.
     pub bound: BoundConfig,
 }
 
 impl Default for Objective {
+    /// Exploiting (`lambda = 0`), the bound's quantile, and the optimized
+    /// risk allocation: a schedule is robust when some split of the risk over
+    /// the deadlines lets it meet all of them, which by Boole's inequality is
+    /// still a guarantee that every deadline is met with probability `1 -
+    /// risk`. The paper's uniform split ([`RiskAllocation::Uniform`]) calls a
+    /// schedule with one tight deadline and others with slack not robust,
+    /// and a search that believes no schedule is robust ranks by the shortfall
+    /// and gives up the makespan.
     fn default() -> Self {
         Objective {
             lambda: 0.0,
             makespan: MakespanMode::Bound,
-            allocation: RiskAllocation::Uniform,
+            allocation: RiskAllocation::Optimized,
             bound: BoundConfig::default(),
         }
     }
@@ -75,20 +84,37 @@ pub struct Score {
     pub tiebreak: f64,
 }
 
+/// Shortfalls that differ by less than this many standard deviations
+/// compare as equal in [`Score::rank`], so that the objective decides between
+/// them.
+pub const SHORTFALL_TOLERANCE: f64 = 0.01;
+
 impl Score {
     /// The search's order: robust before not, then (feasibility first) the
-    /// smaller shortfall and the less excess, then smaller `z`. The shortfall
-    /// comes before the excess because it keeps its gradient where deadlines
-    /// are missed so far that their miss probabilities are all 1.
+    /// smaller shortfall, then smaller `z`, then the smaller exact shortfall
+    /// and excess and the tie-break. The shortfall keeps its gradient where
+    /// deadlines are missed so far that their miss probabilities are all 1.
+    ///
+    /// Shortfalls are compared in steps of [`SHORTFALL_TOLERANCE`]: when no
+    /// schedule can meet a deadline, many miss it by the same amount to
+    /// rounding (its job cannot finish earlier whatever the rest does), and
+    /// ranking them by that rounding would never improve the makespan. Steps
+    /// (rather than "closer than the tolerance") keep the order transitive.
     pub fn rank(&self, other: &Score) -> Ordering {
         other
             .robust
             .cmp(&self.robust)
+            .then(shortfall_step(self.shortfall).total_cmp(&shortfall_step(other.shortfall)))
+            .then(self.z.total_cmp(&other.z))
             .then(self.shortfall.total_cmp(&other.shortfall))
             .then(self.excess.total_cmp(&other.excess))
-            .then(self.z.total_cmp(&other.z))
             .then(self.tiebreak.total_cmp(&other.tiebreak))
     }
+}
+
+/// A shortfall in whole steps of [`SHORTFALL_TOLERANCE`] (0 for a robust schedule).
+fn shortfall_step(shortfall: f64) -> f64 {
+    (shortfall / SHORTFALL_TOLERANCE).floor()
 }
 
 /// `z1`: the makespan term, from a bound pass (or the expected-duration pass).
@@ -477,7 +503,7 @@ mod tests {
     }
 
     #[test]
-    fn robust_schedules_rank_first_then_by_excess_then_by_objective() {
+    fn robust_schedules_rank_first_then_by_shortfall_then_by_objective() {
         let s = |z, robust, excess| Score {
             z,
             z1: z,
@@ -507,6 +533,30 @@ mod tests {
             ..s(50.0, false, 0.95)
         };
         assert_eq!(near.rank(&far), Ordering::Less);
+        // Shortfalls within a step of the tolerance compare on the
+        // objective: the shorter makespan wins although it misses by a
+        // hair more.
+        let shorter = Score {
+            shortfall: 3.0 + 0.3 * SHORTFALL_TOLERANCE,
+            ..s(1800.0, false, 0.02)
+        };
+        let longer = Score {
+            shortfall: 3.0,
+            ..s(2900.0, false, 0.02)
+        };
+        assert_eq!(shorter.rank(&longer), Ordering::Less);
+        // A whole step more is worse, whatever the objective.
+        let worse = Score {
+            shortfall: 3.0 + 1.5 * SHORTFALL_TOLERANCE,
+            ..s(1000.0, false, 0.02)
+        };
+        assert_eq!(worse.rank(&longer), Ordering::Greater);
+        // Equal objectives fall back on the exact shortfall.
+        let hair = Score {
+            shortfall: 3.0 + 0.3 * SHORTFALL_TOLERANCE,
+            ..s(2900.0, false, 0.02)
+        };
+        assert_eq!(longer.rank(&hair), Ordering::Less);
     }
 
     #[test]

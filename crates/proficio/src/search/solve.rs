@@ -249,6 +249,20 @@ const REPAIR: Repair = Repair {
     surrogate: Surrogate::Mean,
 };
 
+/// Problems up to this many jobs get, while the search's best schedule
+/// misses a deadline, the CP engine's repair aimed at that deadline
+/// ([`crate::search::evolution::rescue_neighbourhood`]): on durations at
+/// their means for a deterministic problem, padded to `mean + z sd` at the
+/// risk for a noisy one. Beyond it one CP model of the whole problem costs
+/// more than the few generations it would replace.
+pub const CP_RESCUE_JOBS: usize = 1_000;
+
+/// The rescue's settings: often (every 5 generations while a deadline is
+/// missed, none once the best meets them all), a chain and its agents'
+/// nearby jobs (up to 16), and the repair's solver limits.
+const RESCUE_EVERY: usize = 5;
+const RESCUE_SIZE: usize = 16;
+
 /// Runs the CP engine on the problem's deterministic surrogate: durations
 /// at their means for a deterministic problem; for a noisy one padded to
 /// `mean + z sd` with `z` at the problem's risk (the practitioner's
@@ -343,10 +357,27 @@ pub fn solve(
     let proven = cp_report.as_ref().is_some_and(|r| r.proven && r.taken);
     let repair = (problem.jobs().len() <= config.cp_repair_jobs && deterministic && !proven)
         .then_some(REPAIR);
+    // `--cp-repair-jobs 0` turns every repair off, the rescue included.
+    let rescue = (config.cp_repair_jobs > 0
+        && problem.jobs().len() <= CP_RESCUE_JOBS
+        && !problem.deadlines().is_empty())
+    .then_some(Repair {
+        every: RESCUE_EVERY,
+        size: RESCUE_SIZE,
+        surrogate: if deterministic {
+            Surrogate::Mean
+        } else {
+            Surrogate::Padded {
+                z: crate::normal::inverse_sf(problem.risk()),
+            }
+        },
+        ..REPAIR
+    });
     let mut method = Evolution {
         population: config.population,
         offspring: 2 * config.population,
         repair,
+        rescue,
         ..Evolution::default()
     };
     let result = run(

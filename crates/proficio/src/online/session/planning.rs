@@ -279,7 +279,12 @@ fn expected(problem: &Problem, schedule: &Schedule) -> Expected {
     let at_risk = if score.robust {
         Vec::new()
     } else {
-        let options = EvaluateOptions::default();
+        // Split as the search split it, so that the deadlines said to be at
+        // risk are those its score missed.
+        let options = EvaluateOptions {
+            allocation: objective.allocation,
+            ..EvaluateOptions::default()
+        };
         let evaluation = evaluate(problem, &plan, Method::Bound, &options);
         deadlines_at_risk(problem, &plan, &evaluation, &options.bound)
     };

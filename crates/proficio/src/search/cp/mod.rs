@@ -155,7 +155,7 @@ mod surrogate;
 #[cfg(test)]
 mod tests;
 
-pub use repair::{neighbourhood, repair};
+pub use repair::{neighbourhood, repair, rescue};
 pub use solve::{CpStats, solve, solve_with_stats};
 pub use surrogate::{MAX_UNIT_HORIZON, SCALED_HORIZON};
 

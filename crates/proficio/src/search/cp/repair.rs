@@ -43,6 +43,31 @@ pub fn repair(
     improves.then_some((best.solution.schedule, best.solution.makespan))
 }
 
+/// A repair aimed at a missed deadline: as [`repair`], but the result is
+/// kept whatever its makespan, as long as it meets every deadline on the
+/// surrogate (and at the means) and differs from `schedule`. On a padded
+/// surrogate (durations at `mean + z sd`) that is the schedule a
+/// practitioner would call safe, which the search then judges by the bound;
+/// comparing its padded makespan with `schedule`'s mean one, as [`repair`]
+/// does, would refuse every rescue of a noisy problem.
+pub fn rescue(
+    problem: &Problem,
+    schedule: &Schedule,
+    free: &[JobId],
+    config: &CpConfig,
+) -> Option<Schedule> {
+    check_schedule(problem, schedule).ok()?;
+    let config = CpConfig {
+        warm_start: Some(schedule.clone()),
+        ..config.clone()
+    };
+    let mut frame = Frame::pinned(problem, &config).ok()?;
+    frame.keep(problem, schedule, free).ok()?;
+    let run = run(problem, &config, &frame, Some(schedule)).ok()?;
+    let found = run.best?.solution.schedule;
+    (found != *schedule).then_some(found)
+}
+
 /// Draws the free jobs of a repair step: with probability 1/2 the jobs that
 /// start in a random window of the schedule's timing holding about `size`
 /// jobs; else every job of one random agent, or of two when one agent has
