@@ -649,6 +649,15 @@ pub enum AllocationArg {
     Optimized,
 }
 
+/// How `bound` computes its upper bounds of the makespan's mean and sd.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MomentsArg {
+    /// From the evaluation's own pass (at risk 0.05): about one pass in all.
+    Fast,
+    /// From four passes on a finer grid: a few tenths of a per cent tighter, ten times the cost.
+    Tight,
+}
+
 /// Arguments of `evaluate`.
 #[derive(Debug, Args)]
 pub struct EvaluateArgs {
@@ -677,6 +686,9 @@ pub struct EvaluateArgs {
     /// coarsened to fit; a problem that fits no acceptable step is refused.
     #[arg(long, default_value = "2G", value_parser = parse_bytes)]
     pub memory_budget: u64,
+    /// How `bound` computes its upper bounds of the makespan's mean and sd.
+    #[arg(long, value_enum, default_value_t = MomentsArg::Fast)]
+    pub moments: MomentsArg,
 }
 
 /// A size in bytes: a whole number, optionally with a suffix K, M or G (binary units).

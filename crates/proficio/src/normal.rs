@@ -25,18 +25,85 @@ pub fn sf(x: f64) -> f64 {
     0.5 * libm::erfc(x * FRAC_1_SQRT_2)
 }
 
-/// An upper bound of `P(Z > x)` that is exact (`sf`) up to `x = 8` and beyond
-/// uses Mills' inequality `sf(x) <= phi(x) / x`, within 1.6% there and one
-/// `exp` instead of an `erfc`: for charges, where only an upper bound matters.
+/// Relative error bound of [`fast_sf`]: the approximation's own 1.2e-7 (its
+/// authors' Chebyshev fit; 1.071e-7 is the largest error against 30-digit
+/// arithmetic on a grid of step 0.004 over `[0, 38]`, and a test checks it
+/// against `libm` over both tails), plus 5e-9 for rounding (the exponent
+/// `-x^2 / 2` is rounded to about 1e-13 relative of the result at `x = 38`).
+pub const FAST_SF_ERROR: f64 = 1.25e-7;
+
+/// `ln(2 P(Z > x) / t) + x^2 / 2` for `x >= 0`, with `t = 1 / (1 + x / (2 sqrt 2))`:
+/// the exponent of Press et al.'s approximation of `erfc` (Numerical Recipes,
+/// 2nd ed., section 6.2, `erfcc`), `erfc(u) ~ t exp(-u^2 + P(t))` with
+/// `t = 1 / (1 + u / 2)`, fractional error below 1.2e-7 for every `u >= 0`.
+#[inline]
+fn fast_exponent(x: f64) -> (f64, f64) {
+    let t = 1.0 / (1.0 + 0.5 * FRAC_1_SQRT_2 * x);
+    let p = -1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06
+                        + t * (0.278_868_07
+                            + t * (-1.135_203_98
+                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    (t, p)
+}
+
+/// `P(Z > x)` for `x >= 0` to within [`FAST_SF_ERROR`] relative, with one
+/// `exp` (a third of `libm::erfc`'s cost): the inner loops' tail probability,
+/// always rounded outwards by its callers.
+#[inline]
+fn fast_sf(x: f64) -> f64 {
+    debug_assert!(x >= 0.0);
+    if x > 38.0 {
+        // P(Z > 38) = 2.9e-316: the smallest normal number bounds it, where
+        // `exp` would take its slow path to underflow.
+        return f64::MIN_POSITIVE;
+    }
+    let (t, p) = fast_exponent(x);
+    0.5 * t * (p - 0.5 * x * x).exp()
+}
+
+/// An upper bound of `P(Z > x)`, within [`FAST_SF_ERROR`] relative of it in
+/// both tails (the upper tail from [`fast_sf`] rounded up, the lower one as
+/// one minus it rounded down): for charges and miss probabilities, where
+/// only an upper bound matters, at a third of [`sf`]'s cost.
 #[inline]
 pub fn sf_upper(x: f64) -> f64 {
-    if x > 8.0 { pdf(x) / x } else { sf(x) }
+    if x >= 0.0 {
+        fast_sf(x) * (1.0 + FAST_SF_ERROR)
+    } else if x.is_nan() {
+        f64::NAN
+    } else {
+        1.0 - fast_sf(-x) * (1.0 - FAST_SF_ERROR)
+    }
 }
 
 /// An upper bound of `P(Z <= x)`, the mirror of [`sf_upper`].
 #[inline]
 pub fn cdf_upper(x: f64) -> f64 {
     sf_upper(-x)
+}
+
+/// A lower bound of `ln Phi(x)`, within about [`FAST_SF_ERROR`] of it
+/// (absolute, so within that much relative in `Phi`), usable where `Phi(x)`
+/// underflows: below 0 the logarithm of [`fast_sf`]`(-x)` is taken term by
+/// term (one `ln`, no `exp`), above 0 it is `ln(1 - sf_upper(x))`. For the
+/// bound's products of cdfs, which stay valid when rounded down.
+#[inline]
+pub fn log_cdf_lower(x: f64) -> f64 {
+    if x > 0.0 {
+        (-sf_upper(x)).ln_1p()
+    } else if x == f64::NEG_INFINITY {
+        f64::NEG_INFINITY
+    } else {
+        let (t, p) = fast_exponent(-x);
+        let value = (0.5 * t).ln() + p - 0.5 * x * x;
+        // ln(1 - e) >= -e (1 + e) for the approximation's error, and a few
+        // rounding units of the terms added.
+        value - FAST_SF_ERROR * (1.0 + FAST_SF_ERROR) - 1e-15 * (1.0 - value)
+    }
 }
 
 /// Expected value of `clamp(X, lo, hi)` for `X ~ Normal(mean, sd^2)`.
@@ -522,9 +589,49 @@ mod tests {
         for x in [0.0, 3.0, 7.9, 8.0, 8.5, 12.0, 30.0] {
             let (exact, bound) = (sf(x), sf_upper(x));
             assert!(bound >= exact, "at {x}");
-            assert!(bound <= exact * 1.02, "at {x}: {bound} vs {exact}");
+            assert!(
+                bound <= exact * (1.0 + 2.0 * FAST_SF_ERROR),
+                "at {x}: {bound} vs {exact}"
+            );
             assert_eq!(cdf_upper(-x), bound);
         }
+    }
+
+    /// The fast tail is within its stated error of `libm`'s over the range
+    /// where probabilities are representable (step 1e-3 over `[-38, 38]`),
+    /// and the bounds built on it lie on the safe side of `libm`'s values there
+    /// and beyond.
+    #[test]
+    fn the_fast_tail_is_within_its_stated_error_over_the_range() {
+        let mut worst: f64 = 0.0;
+        for k in 0..=76_000 {
+            let x = -38.0 + k as f64 * 1e-3;
+            let exact = sf(x);
+            if x >= 0.0 {
+                worst = worst.max((fast_sf(x) / exact - 1.0).abs());
+            }
+            let up = sf_upper(x);
+            assert!(up >= exact, "sf_upper({x}) = {up} < {exact}");
+            assert!(
+                up <= exact * (1.0 + 2.0 * FAST_SF_ERROR),
+                "sf_upper({x}) = {up} vs {exact}"
+            );
+            let (log_exact, log_low) = (log_cdf(x), log_cdf_lower(x));
+            assert!(
+                log_low <= log_exact,
+                "log_cdf_lower({x}) = {log_low} > {log_exact}"
+            );
+            assert!(
+                log_exact - log_low <= 3.0 * FAST_SF_ERROR * (1.0 + 1e-6 * log_exact.abs()),
+                "log_cdf_lower({x}) = {log_low} vs {log_exact}"
+            );
+        }
+        assert!(worst < 1.1e-7, "largest relative error {worst}");
+        for x in [-45.0, -100.0, -1e3] {
+            assert!(log_cdf_lower(x) <= log_cdf(x));
+            assert!(log_cdf(x) - log_cdf_lower(x) < 1e-12 * log_cdf(x).abs() + 3.0 * FAST_SF_ERROR);
+        }
+        assert_eq!(log_cdf_lower(f64::NEG_INFINITY), f64::NEG_INFINITY);
     }
 
     #[test]

@@ -1,11 +1,12 @@
 //! `proficio evaluate`.
 
 use proficio::evaluation::EvaluateOptions;
+use proficio::evaluators::bound::{BoundConfig, Moments};
 use proficio::evaluators::grid::GridConfig;
 use proficio::risk::RiskAllocation;
 use proficio::{Method, MonteCarlo, Plan, evaluation};
 
-use crate::args::{AllocationArg, EvaluateArgs, MethodArg};
+use crate::args::{AllocationArg, EvaluateArgs, MethodArg, MomentsArg};
 use crate::commands::{check_samples, print_json};
 use crate::failure::Failure;
 use crate::input::{check_stdin_once, load_problem, load_schedule};
@@ -47,7 +48,13 @@ pub fn run(args: &EvaluateArgs) -> Result<(), Failure> {
             memory_budget: Some(args.memory_budget),
             ..GridConfig::default()
         },
-        ..EvaluateOptions::default()
+        bound: BoundConfig {
+            moments: match args.moments {
+                MomentsArg::Fast => Moments::Fast,
+                MomentsArg::Tight => Moments::Tight,
+            },
+            ..BoundConfig::default()
+        },
     };
     let evaluation = evaluation::try_evaluate(&problem, &plan, method, &options)
         .map_err(|refusal| Failure::Usage(refusal.to_string()))?;

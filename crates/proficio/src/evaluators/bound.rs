@@ -79,17 +79,19 @@
 //! max, is reported as `dominating_gaussian`). For a makespan `M >= 0`,
 //! `E[M] = int_0^inf P(M > t) dt`, and every pass gives
 //! `P(M > t) <= 1 - prod Phi_sink(t) + C` for all `t`. The charge `C` alone
-//! would make the integral diverge, so a cruder tail closes it: `M` is at most
-//! the sum `A` of every deterministic duration and every slot's largest wait,
-//! plus the sum of the random durations, each at most `max(N_j, lo_j)`; with
-//! `B = A + sum max(m_j, lo_j)` and `S = sum s_j`, the event `M > B + lambda S`
-//! (`lambda >= 0`) needs some `N_j > max(m_j, lo_j) + lambda s_j`, so
-//! `P(M > t) <= n sf((t - B) / S)` by Boole's inequality. The integrand
-//! `min(1, n sf, 1 - prod Phi_sink + C)` is non-increasing, so its left
-//! Riemann sum is an upper bound of the integral; beyond the last grid point
-//! the crude tail is integrated in closed form. The passes for the moments
-//! run at fixed risks ([`MOMENT_RISKS`]), so the moments do not depend on the
-//! problem's risk, and the pointwise smallest survival bound is used.
+//! would make the integral diverge, so a cruder tail closes it: each random
+//! duration is at most `max(N_j, lo_j)`, so if no standard deviate exceeds
+//! `lambda >= 0` the makespan is at most `B + lambda S`, with `B` the longest
+//! path (waits included) of the durations `max(m_j, lo_j)` and `S` the longest
+//! path of the sds `s_j`; hence `P(M > B + lambda S) <= n sf(lambda)` by
+//! Boole's inequality. The integrand `min(1, n sf, 1 - prod Phi_sink + C)` is
+//! non-increasing, so its left Riemann sum on any partition is an upper bound
+//! of the integral; the partition is refined where the left and right sums
+//! differ most, and beyond its last point the crude tail is integrated in
+//! closed form. The passes for the moments run at fixed risks
+//! ([`Moments`]), so the moments do not depend on the problem's risk, and the
+//! pointwise smallest survival bound is used. By default that is one pass at
+//! 0.05, which is the evaluation's own for a problem at that risk.
 //!
 //! For the spread, `Var M <= E[(M - c)^2]` for every `c`, and
 //! `E[(M - c)^2] = int_0^inf 2u (P(M > c + u) + P(M < c - u)) du`. The upper
@@ -97,16 +99,24 @@
 //! `M` is at least every sink's finish, which is at least the sum of the true
 //! durations and waits along any path into it, so `P(M < y) <=
 //! min_sink P(S_sink < y)`. The bound is taken at `c` equal to the mean's
-//! upper bound and at the midpoint between it and the mean's lower bound
-//! `M(E[D])` (the makespan is a convex function of the durations, so Jensen's
-//! inequality gives `E[M] >= M(E[D])`), whichever is smaller.
+//! upper bound and at the midpoint between it and the makespan of nominal
+//! durations (a guess of the mean from below; any centre gives a bound),
+//! whichever is smaller.
 //!
 //! **Cost.** One pass is `O(jobs + precedences)` time (a few `erfc` calls per
 //! max on the fast path, a short Newton iteration on the general one) and
 //! `O(jobs)` memory (two Gaussians and two lower paths per slot, about 100
 //! bytes). An evaluation runs up to two passes for the quantile and the
-//! deadlines, and two for each of the [`MOMENT_RISKS`] for the moments, plus
-//! `O(MOMENT_CELLS x sinks)` for their integrals.
+//! deadlines, and by default reuses them for the moments (two more at a
+//! problem's risk other than 0.05), plus `O(FAST_MOMENT_NODES x sinks)` for
+//! their integrals; [`Moments::Tight`] runs two for each of the
+//! [`MOMENT_RISKS`] and `O(TIGHT_MOMENT_NODES x sinks)`.
+//!
+//! **Rounding.** The inner loops' normal tails come from
+//! [`crate::normal::sf_upper`] and [`crate::normal::log_cdf_lower`], a
+//! one-`exp` approximation within 1.25e-7 relative, always rounded in the
+//! direction that keeps a bound a bound: survival functions and lower paths'
+//! cdfs up, the logarithms of the maxes' cdfs down.
 //!
 //! References: C. W. Clark (1961) for the max of Gaussians as a statistical
 //! timing primitive; J. D. Esary, F. Proschan, D. W. Walkup (1967), "Association
@@ -116,7 +126,7 @@
 
 use crate::estimate::{Estimate, GaussianSummary, MakespanSummary, QuantilePoint, REPORTED_LEVELS};
 use crate::model::Problem;
-use crate::normal::{cdf_upper, inverse_sf, log_cdf, pdf, sf, sf_upper};
+use crate::normal::{cdf_upper, inverse_sf, log_cdf_lower, pdf, sf, sf_upper};
 use crate::timing::{Plan, SlotDeadline};
 
 /// Settings of the Gaussian bound.
@@ -129,6 +139,9 @@ pub struct BoundConfig {
     /// Whether to run the second pass that spreads the budget over the maxes
     /// that need it (tighter, twice the cost; a search may screen without it).
     pub refine: bool,
+    /// How the makespan's mean and sd bounds are computed (not used by
+    /// [`BoundWorkspace::run`], only by [`estimate`] and [`moment_bounds`]).
+    pub moments: Moments,
 }
 
 impl Default for BoundConfig {
@@ -138,6 +151,7 @@ impl Default for BoundConfig {
         BoundConfig {
             budget: 0.25,
             refine: true,
+            moments: Moments::Fast,
         }
     }
 }
@@ -167,6 +181,18 @@ impl Gaussian {
         let sd = self.sd();
         if sd > 0.0 {
             sf((t - self.mean) / sd)
+        } else if t < self.mean {
+            1.0
+        } else {
+            0.0
+        }
+    }
+    /// An upper bound of `P(G > t)` within [`crate::normal::FAST_SF_ERROR`]
+    /// relative of it, at a third of the cost: the bound's miss probabilities.
+    fn survival_upper(&self, t: f64) -> f64 {
+        let sd = self.sd();
+        if sd > 0.0 {
+            sf_upper((t - self.mean) / sd)
         } else if t < self.mean {
             1.0
         } else {
@@ -231,10 +257,11 @@ impl Input {
             0.0
         }
     }
-    /// `ln P(X <= y)`.
+    /// A lower bound of `ln P(X <= y)`, within about 1.3e-7 of it
+    /// ([`log_cdf_lower`]): products of cdfs stay valid rounded down.
     fn log_cdf(&self, y: f64) -> f64 {
         if self.sd > 0.0 {
-            log_cdf((y - self.mean) / self.sd)
+            log_cdf_lower((y - self.mean) / self.sd)
         } else if y >= self.mean {
             0.0
         } else {
@@ -587,6 +614,20 @@ impl BoundWorkspace {
     /// either pass gives a valid bound; the second is kept only if it stays
     /// within the budget.
     pub fn run(&mut self, plan: &Plan, risk: f64, config: &BoundConfig) -> BoundSummary {
+        self.run_inner(plan, risk, config, true)
+    }
+
+    /// [`BoundWorkspace::run`]; without `report`, only the slots, the sinks,
+    /// the makespan's chord (whose construction counts towards the second
+    /// pass's budget) and the charge, what the moment bounds read: no
+    /// deadline and no quantile.
+    fn run_inner(
+        &mut self,
+        plan: &Plan,
+        risk: f64,
+        config: &BoundConfig,
+        report: bool,
+    ) -> BoundSummary {
         let budget_total = config.budget * risk;
         let (means, sds, mins) = (plan.curve_means(), plan.sds(), plan.mins());
         let candidates = (0..plan.len())
@@ -597,21 +638,21 @@ impl BoundWorkspace {
             .sum::<usize>()
             + 1;
         let first = Budget::new(budget_total / (2.0 * candidates as f64));
-        let mut summary = self.pass(plan, risk, &first);
+        let mut summary = self.pass(plan, risk, &first, report);
         let general = first.general.get() + 1;
         if general < candidates && config.refine {
             let second = Budget::new(budget_total / (2.0 * general as f64));
-            let tighter = self.pass(plan, risk, &second);
+            let tighter = self.pass(plan, risk, &second, report);
             if tighter.charge <= budget_total {
                 return tighter;
             }
-            summary = self.pass(plan, risk, &first);
+            summary = self.pass(plan, risk, &first, report);
         }
         summary
     }
 
     /// One topological pass with a fixed per-max budget.
-    fn pass(&mut self, plan: &Plan, risk: f64, budget: &Budget) -> BoundSummary {
+    fn pass(&mut self, plan: &Plan, risk: f64, budget: &Budget, report: bool) -> BoundSummary {
         let n = plan.len();
         self.finish.clear();
         self.finish_low.clear();
@@ -682,6 +723,13 @@ impl BoundWorkspace {
         } else {
             bound_max(&self.sinks, budget).0
         };
+        if !report {
+            return BoundSummary {
+                makespan,
+                charge,
+                quantile: f64::NAN,
+            };
+        }
 
         // Each deadline's miss probability in the modified system; the charge is
         // common to all of them (one union of trigger events) and is added once.
@@ -692,7 +740,7 @@ impl BoundWorkspace {
                 SlotDeadline::Absolute { slot, by } => {
                     let finish = self.finish[slot as usize];
                     (
-                        finish.survival(by),
+                        finish.survival_upper(by),
                         standardised(by - finish.mean, finish.var),
                     )
                 }
@@ -747,7 +795,7 @@ impl BoundWorkspace {
     fn relative_miss(&self, from: usize, to: usize, within: f64) -> f64 {
         let finish = self.finish[to];
         let start = self.start_low[from];
-        let total = |s: f64| finish.survival(s + within) + start.below(s);
+        let total = |s: f64| finish.survival_upper(s + within) + start.below(s);
         let sd = start.var.sqrt();
         if sd == 0.0 {
             return total(start.mean);
@@ -782,16 +830,43 @@ fn standardised(slack: f64, var: f64) -> f64 {
     slack / var.sqrt().max(1e-3)
 }
 
-/// The overall risks of the passes that bound the makespan's moments (see
-/// the module documentation): large ones, whose short chords are tight in the
-/// bulk, and small ones, whose charges barely add to the far tail. Measured on
-/// generated problems of 25 to 400 jobs, adding 0.3 and 0.05 to 1e-3 and 1e-9
-/// tightens the mean's bound from +1.4% to +5.7% down to +0.6% to +3.1% of the
-/// Monte Carlo mean; finer sets gain under 0.1%.
+/// The overall risks of the passes that bound the makespan's moments with
+/// [`Moments::Tight`] (see the module documentation): large ones, whose
+/// short chords are tight in the bulk, and small ones, whose charges barely
+/// add to the far tail. Measured on generated problems of 25 to 400 jobs,
+/// adding 0.3 and 0.05 to 1e-3 and 1e-9 tightens the mean's bound from
+/// +1.4% to +5.7% down to +0.6% to +3.1% of the Monte Carlo mean; finer sets
+/// gain under 0.1%.
 pub const MOMENT_RISKS: [f64; 4] = [0.3, 0.05, 1e-3, 1e-9];
 
-/// Grid points per segment of the moment integrals.
-const MOMENT_CELLS: usize = 4096;
+/// The pass of [`Moments::Fast`]: the problems' usual risk, whose pass is the
+/// evaluation's own at that risk (so that it costs nothing there). Measured
+/// on generated problems of 25 to 400 jobs (4 seeds each, Monte Carlo with
+/// 50,000 samples), its mean bound is +0.7% to +4.7% above the Monte Carlo
+/// mean, against +0.4% to +4.3% with a second pass at 1e-3 (which costs
+/// about half the evaluation again) and +0.3% to +3.6% with [`MOMENT_RISKS`].
+pub const FAST_MOMENT_RISKS: [f64; 1] = [0.05];
+
+/// How the makespan's moment bounds are computed. Both are upper bounds of the
+/// makespan's mean and sd, the same at every risk of the problem.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Moments {
+    /// Passes at [`FAST_MOMENT_RISKS`] (the one at 0.05 is the evaluation's
+    /// own pass when the problem's risk is 0.05) on [`FAST_MOMENT_NODES`]
+    /// adaptive grid points: about one pass of the bound in all.
+    #[default]
+    Fast,
+    /// Refined passes at all [`MOMENT_RISKS`] on [`TIGHT_MOMENT_NODES`]
+    /// points: tighter by a few tenths of a per cent of the mean, at about
+    /// ten times the cost.
+    Tight,
+}
+
+/// Grid points of the moment integrals with [`Moments::Fast`].
+pub const FAST_MOMENT_NODES: usize = 64;
+
+/// Grid points of the moment integrals with [`Moments::Tight`].
+pub const TIGHT_MOMENT_NODES: usize = 4096;
 
 /// The survival bound of one pass: `P(M > t) <= 1 - prod Phi_sink(t) + charge`.
 struct PassTail {
@@ -799,35 +874,127 @@ struct PassTail {
     charge: f64,
 }
 
-/// The crude tail `P(M > t) <= n sf((t - b) / s)` (or `M <= b` when `n = 0`).
+impl PassTail {
+    /// An upper bound of `1 - prod_i Phi_i(t)` plus the charge, from upper
+    /// bounds `q_i` of each sink's survival: `prod Phi_i >= prod (1 - q_i)`,
+    /// and Boole's `sum q_i` where the difference from 1 cancels. The product
+    /// is rounded by at most one unit per factor, which is added back.
+    fn survival(&self, t: f64) -> f64 {
+        let (mut product, mut sum) = (1.0, 0.0);
+        for sink in &self.sinks {
+            let q = sink.survival(t);
+            product *= 1.0 - q;
+            sum += q;
+        }
+        let rounding = (self.sinks.len() + 1) as f64 * f64::EPSILON;
+        (1.0 - product + rounding).min(sum) + self.charge
+    }
+}
+
+/// The points of a partition of `[a, b]` with the values of `f` there,
+/// refined where a monotone `f` may lose the most to a one-sided Riemann
+/// sum: each cell's gap `|f(left) - f(right)| * width` bounds what its sum
+/// can exceed the integral by, and the widest gap is halved until `nodes`
+/// points are spent. Any partition gives a valid bound; this one keeps the
+/// slack small with few evaluations of `f`.
+fn adaptive_nodes(
+    breaks: &[f64],
+    initial: usize,
+    nodes: usize,
+    mut f: impl FnMut(f64) -> f64,
+) -> Vec<(f64, f64)> {
+    use std::collections::BinaryHeap;
+    let mut points: Vec<(f64, f64)> = Vec::with_capacity(nodes + breaks.len() * initial);
+    for pair in breaks.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        // An empty (or NaN) segment adds no point.
+        if b.partial_cmp(&a) != Some(std::cmp::Ordering::Greater) {
+            continue;
+        }
+        for k in 0..initial {
+            let t = a + (b - a) * k as f64 / initial as f64;
+            points.push((t, f(t)));
+        }
+    }
+    let end = *breaks.last().expect("at least one break");
+    points.push((end, f(end)));
+    points.dedup_by(|x, y| x.0 == y.0);
+    // Cells as (left, right) indices into `points`; a heap keyed by the gap
+    // (non-negative floats order as their bits).
+    let gap = |l: (f64, f64), r: (f64, f64)| ((l.1 - r.1).abs() * (r.0 - l.0)).to_bits();
+    let mut heap: BinaryHeap<(u64, usize, usize)> = (1..points.len())
+        .map(|i| (gap(points[i - 1], points[i]), i - 1, i))
+        .collect();
+    while points.len() < nodes {
+        let Some((g, l, r)) = heap.pop() else { break };
+        if g == 0 {
+            break;
+        }
+        let t = 0.5 * (points[l].0 + points[r].0);
+        if !(t > points[l].0 && t < points[r].0) {
+            continue;
+        }
+        let m = points.len();
+        points.push((t, f(t)));
+        heap.push((gap(points[l], points[m]), l, m));
+        heap.push((gap(points[m], points[r]), m, r));
+    }
+    points.sort_by(|x, y| x.0.total_cmp(&y.0));
+    points
+}
+
+/// The crude tail `P(M > t) <= n sf((t - b) / s)` (or `M <= b` when `n = 0`),
+/// and the makespan of nominal durations (each curve mean clamped to its
+/// job's bounds), a guess of the mean from below for the spread's centre.
 #[derive(Clone, Copy, Debug)]
 struct HardTail {
     n: f64,
     b: f64,
     s: f64,
+    nominal: f64,
 }
 
 impl HardTail {
+    /// `b` is the longest path (waits included) with each random duration at
+    /// `max(m, lo)` and `s` the longest path of the sds (no waits): if no
+    /// standard deviate exceeds `lambda >= 0`, every duration is at most
+    /// `max(m, lo) + lambda sd`, so the makespan is at most `b + lambda s`.
     fn new(plan: &Plan) -> HardTail {
         let (means, sds, mins, maxs) = (plan.curve_means(), plan.sds(), plan.mins(), plan.maxs());
+        let n = plan.len();
+        let (mut high, mut spread, mut nominal) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let mut tail = HardTail {
             n: 0.0,
             b: 0.0,
             s: 0.0,
+            nominal: 0.0,
         };
-        for slot in 0..plan.len() {
-            // A path enters each slot through one input, so it carries at most
-            // the slot's largest wait.
-            let wait = plan.inputs(slot).1.iter().copied().fold(0.0, f64::max);
-            tail.b += wait;
+        for slot in 0..n {
+            let (inputs, waits) = plan.inputs(slot);
+            let (mut h, mut d, mut e) = (0.0f64, 0.0f64, 0.0f64);
+            for (&p, &w) in inputs.iter().zip(waits) {
+                let p = p as usize;
+                h = h.max(high[p] + w);
+                d = d.max(spread[p]);
+                e = e.max(nominal[p] + w);
+            }
             let (m, sd, lo, hi) = (means[slot], sds[slot], mins[slot], maxs[slot]);
             if sd > 0.0 && m.is_finite() && lo < hi {
                 tail.n += 1.0;
-                tail.b += m.max(lo);
-                tail.s += sd;
+                h += m.max(lo);
+                d += sd;
+                e += m.clamp(lo, hi);
             } else {
-                tail.b += m.clamp(lo, hi);
+                h += m.clamp(lo, hi);
+                e += m.clamp(lo, hi);
             }
+            (high[slot], spread[slot], nominal[slot]) = (h, d, e);
+        }
+        for &sink in plan.sinks() {
+            let sink = sink as usize;
+            tail.b = tail.b.max(high[sink]);
+            tail.s = tail.s.max(spread[sink]);
+            tail.nominal = tail.nominal.max(nominal[sink]);
         }
         tail
     }
@@ -840,7 +1007,7 @@ impl HardTail {
         if t <= self.b {
             1.0
         } else {
-            (self.n * sf((t - self.b) / self.s)).min(1.0)
+            (self.n * sf_upper((t - self.b) / self.s)).min(1.0)
         }
     }
 
@@ -871,8 +1038,18 @@ impl HardTail {
 }
 
 /// Upper bounds of the makespan's mean and standard deviation (see the
-/// module documentation), from passes at [`MOMENT_RISKS`].
+/// module documentation), computed as `config.moments` says.
 pub fn moment_bounds(plan: &Plan, config: &BoundConfig) -> (f64, f64) {
+    moments_with(plan, config, None)
+}
+
+/// [`moment_bounds`], taking the pass of a workspace that has just run at
+/// `risk` with `config` (and its `charge`) where a moment pass would repeat it.
+fn moments_with(
+    plan: &Plan,
+    config: &BoundConfig,
+    done: Option<(&BoundWorkspace, f64, f64)>,
+) -> (f64, f64) {
     if plan.is_empty() {
         return (0.0, 0.0);
     }
@@ -880,28 +1057,46 @@ pub fn moment_bounds(plan: &Plan, config: &BoundConfig) -> (f64, f64) {
     if !(hard.b.is_finite() && hard.s.is_finite()) {
         return (f64::INFINITY, f64::INFINITY);
     }
+    let (risks, nodes): (&[f64], usize) = match config.moments {
+        Moments::Fast => (&FAST_MOMENT_RISKS, FAST_MOMENT_NODES),
+        Moments::Tight => (&MOMENT_RISKS, TIGHT_MOMENT_NODES),
+    };
     let mut workspace = BoundWorkspace::default();
-    let mut passes = Vec::with_capacity(MOMENT_RISKS.len());
-    for &risk in &MOMENT_RISKS {
-        let summary = workspace.run(plan, risk, config);
+    let mut passes = Vec::with_capacity(risks.len());
+    let mut lower_paths = Vec::new();
+    for (k, &risk) in risks.iter().enumerate() {
+        let reused = done.filter(|&(_, done_risk, _)| done_risk.to_bits() == risk.to_bits());
+        let (source, charge) = match reused {
+            Some((main, _, charge)) => (main, charge),
+            None => {
+                let summary = workspace.run_inner(plan, risk, config, false);
+                (&workspace, summary.charge)
+            }
+        };
         passes.push(PassTail {
-            sinks: workspace.sinks.clone(),
-            charge: summary.charge,
+            sinks: source.sinks.clone(),
+            charge,
         });
+        if k + 1 == risks.len() {
+            lower_paths = plan
+                .sinks()
+                .iter()
+                .map(|&s| source.finish_low[s as usize])
+                .collect();
+        }
     }
-    let lower_paths: Vec<LowerPath> = plan
-        .sinks()
-        .iter()
-        .map(|&s| workspace.finish_low[s as usize])
-        .collect();
     let survival = |t: f64| {
         passes
             .iter()
-            .map(|pass| {
-                let log_p: f64 = pass.sinks.iter().map(|x| x.log_cdf(t)).sum();
-                -log_p.exp_m1() + pass.charge
+            .fold(hard.survival(t), |s, pass| {
+                // A pass's bound is at least its charge: it cannot lower a
+                // smaller value, so its sinks need not be read.
+                if pass.charge >= s {
+                    s
+                } else {
+                    s.min(pass.survival(t))
+                }
             })
-            .fold(hard.survival(t), f64::min)
             .clamp(0.0, 1.0)
     };
     let below = |y: f64| {
@@ -913,11 +1108,17 @@ pub fn moment_bounds(plan: &Plan, config: &BoundConfig) -> (f64, f64) {
 
     // Where the integrands leave 1 and where they become negligible.
     let last = &passes[passes.len() - 1];
-    // Below every pass's level 1e-15 the bound is 1 to that much; bounding it
-    // by 1 there costs nothing measurable.
+    // Below every pass's level 1e-15 (where one sink's cdf is 1e-15, so the
+    // product is at most that) the bound is 1 to that much; bounding it by 1
+    // there costs nothing measurable.
     let start = passes
         .iter()
-        .map(|pass| product_quantile(&pass.sinks, 1.0 - 1e-15))
+        .map(|pass| {
+            pass.sinks
+                .iter()
+                .map(|x| x.mean - 7.941 * x.sd)
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
         .fold(f64::INFINITY, f64::min)
         .max(0.0);
     let start = if survival(start) >= 1.0 - 1e-9 {
@@ -931,59 +1132,54 @@ pub fn moment_bounds(plan: &Plan, config: &BoundConfig) -> (f64, f64) {
     let bulk_end = product_quantile(&last.sinks, 1e-12)
         .min(hard_end)
         .max(start);
-    let segments = [(start, bulk_end), (bulk_end, hard_end)];
+    // The survival bound on a partition of [start, hard_end], most points in
+    // the bulk; on each cell it is at most its value at the left end.
+    let upper = adaptive_nodes(&[start, bulk_end, hard_end], 16, nodes, survival);
 
-    // The mean: 1 on [0, start], left Riemann sums, the crude tail's integral.
+    // The mean: 1 on [0, start], the left sum, the crude tail's integral.
     let mut mean = start;
-    for &(a, b) in &segments {
-        let h = (b - a) / MOMENT_CELLS as f64;
-        if h > 0.0 {
-            mean += h
-                * (0..MOMENT_CELLS)
-                    .map(|k| survival(a + k as f64 * h))
-                    .sum::<f64>();
-        }
+    for cell in upper.windows(2) {
+        mean += cell[0].1 * (cell[1].0 - cell[0].0);
     }
     mean += hard.integrals(hard_end, 0.0).0;
 
-    // The spread, about `c`.
+    // The spread about `c`: above `c` from the survival bound (on each cell
+    // `2 (t - c)` is at most its value at the right end); below it from the
+    // lower paths, whose bound rises with `y` (at most its value at a cell's
+    // right end, against `2 (c - y)` at its left end), with everything under
+    // `floor` bounded at once.
+    // Any centre gives a bound; the mean lies between the nominal makespan
+    // (about) and its bound.
+    let nominal = hard.nominal.min(mean);
+    let centres = [mean, 0.5 * (mean + nominal)];
+    let floor = lower_paths
+        .iter()
+        .map(|l| l.mean - 12.0 * l.var.sqrt())
+        .fold(0.0, f64::max)
+        .min(nominal);
+    let lower = adaptive_nodes(&[floor, mean], 16, nodes, below);
     let second_moment = |c: f64| {
-        let mut total = 0.0;
-        for &(a, b) in &segments {
-            let (a, b) = (a.max(c), b.max(c));
-            let h = (b - a) / MOMENT_CELLS as f64;
-            if h > 0.0 {
-                total += h
-                    * (0..MOMENT_CELLS)
-                        .map(|k| {
-                            let t = a + k as f64 * h;
-                            2.0 * (t + h - c) * survival(t)
-                        })
-                        .sum::<f64>();
+        let mut total = (start - c).max(0.0).powi(2);
+        for cell in upper.windows(2) {
+            let ((a, s), b) = (cell[0], cell[1].0);
+            if b > c {
+                total += 2.0 * (b - c) * s * (b - a.max(c));
             }
         }
         total += hard.integrals(hard_end.max(c), c).1;
-        // Below `c`: from the lower paths, with everything under `floor` bounded at once.
-        let floor = lower_paths
-            .iter()
-            .map(|l| l.mean - 12.0 * l.var.sqrt())
-            .fold(0.0, f64::max)
-            .min(c);
-        total += c * c * below(floor);
-        let h = (c - floor) / MOMENT_CELLS as f64;
-        if h > 0.0 {
-            total += h
-                * (0..MOMENT_CELLS)
-                    .map(|k| {
-                        let y = floor + k as f64 * h;
-                        2.0 * (c - y) * below(y + h)
-                    })
-                    .sum::<f64>();
+        total += c * c * below(floor.min(c));
+        for cell in lower.windows(2) {
+            let (a, (b, p)) = (cell[0].0, cell[1]);
+            if a < c {
+                total += 2.0 * (c - a) * p * (b.min(c) - a);
+            }
         }
         total
     };
-    let jensen = plan.expected_timing().makespan.min(mean);
-    let variance = second_moment(mean).min(second_moment(0.5 * (mean + jensen)));
+    let variance = centres
+        .iter()
+        .map(|&c| second_moment(c))
+        .fold(f64::INFINITY, f64::min);
     (mean, variance.max(0.0).sqrt())
 }
 
@@ -1004,7 +1200,11 @@ pub fn estimate(problem: &Problem, plan: &Plan, config: &BoundConfig) -> Estimat
             makespan: workspace.makespan_quantile(p, summary.charge),
         })
         .collect();
-    let (mean, sd) = moment_bounds(plan, config);
+    let (mean, sd) = moments_with(
+        plan,
+        config,
+        Some((&workspace, problem.risk(), summary.charge)),
+    );
     Estimate {
         makespan: MakespanSummary::new(mean, sd, summary.quantile),
         p_miss,
@@ -1060,7 +1260,15 @@ mod tests {
         let mut checked = 0;
         for k in 0..=20_000 {
             let y = lo + (hi - lo) * k as f64 / 20_000.0;
-            let p: f64 = inputs.iter().map(|x| x.log_cdf(y)).sum::<f64>().exp();
+            // The truth, from the exact cdf (the bound's own is rounded down).
+            let p: f64 = inputs
+                .iter()
+                .map(|x| match x.sd > 0.0 {
+                    true => crate::normal::log_cdf((y - x.mean) / x.sd),
+                    false => x.log_cdf(y),
+                })
+                .sum::<f64>()
+                .exp();
             if p < eta || p > 1.0 - eta {
                 continue;
             }
