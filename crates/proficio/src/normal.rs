@@ -4,6 +4,9 @@
 //! lower tail uses the survival form `erfc(-x / sqrt 2) / 2` directly so that
 //! small probabilities keep their relative accuracy (statrs 0.19's `Normal::cdf`
 //! is off by up to ~1e-10 relative, which is why it is not used here).
+//! The `bound` evaluator's inner loops use cheaper tails instead
+//! ([`sf_upper`], [`cdf_upper`], [`log_cdf_lower`]): a one-`exp`
+//! approximation within [`FAST_SF_ERROR`], rounded so that they stay bounds.
 
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
@@ -25,7 +28,8 @@ pub fn sf(x: f64) -> f64 {
     0.5 * libm::erfc(x * FRAC_1_SQRT_2)
 }
 
-/// Relative error bound of [`fast_sf`]: the approximation's own 1.2e-7 (its
+/// Relative error bound of the fast tail (`fast_sf`, behind [`sf_upper`] and
+/// [`log_cdf_lower`]): the approximation's own 1.2e-7 (its
 /// authors' Chebyshev fit; 1.071e-7 is the largest error against 30-digit
 /// arithmetic on a grid of step 0.004 over `[0, 38]`, and a test checks it
 /// against `libm` over both tails), plus 5e-9 for rounding (the exponent
@@ -66,7 +70,7 @@ fn fast_sf(x: f64) -> f64 {
 }
 
 /// An upper bound of `P(Z > x)`, within [`FAST_SF_ERROR`] relative of it in
-/// both tails (the upper tail from [`fast_sf`] rounded up, the lower one as
+/// both tails (the upper tail from the fast tail rounded up, the lower one as
 /// one minus it rounded down): for charges and miss probabilities, where
 /// only an upper bound matters, at a third of [`sf`]'s cost.
 #[inline]
@@ -88,7 +92,7 @@ pub fn cdf_upper(x: f64) -> f64 {
 
 /// A lower bound of `ln Phi(x)`, within about [`FAST_SF_ERROR`] of it
 /// (absolute, so within that much relative in `Phi`), usable where `Phi(x)`
-/// underflows: below 0 the logarithm of [`fast_sf`]`(-x)` is taken term by
+/// underflows: below 0 the logarithm of the fast tail at `-x` is taken term by
 /// term (one `ln`, no `exp`), above 0 it is `ln(1 - sf_upper(x))`. For the
 /// bound's products of cdfs, which stay valid when rounded down.
 #[inline]

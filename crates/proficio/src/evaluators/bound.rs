@@ -178,21 +178,19 @@ impl Gaussian {
     }
     /// `P(G > t)`.
     pub fn survival(&self, t: f64) -> f64 {
-        let sd = self.sd();
-        if sd > 0.0 {
-            sf((t - self.mean) / sd)
-        } else if t < self.mean {
-            1.0
-        } else {
-            0.0
-        }
+        self.tail(t, sf)
     }
     /// An upper bound of `P(G > t)` within [`crate::normal::FAST_SF_ERROR`]
     /// relative of it, at a third of the cost: the bound's miss probabilities.
     fn survival_upper(&self, t: f64) -> f64 {
+        self.tail(t, sf_upper)
+    }
+    /// `P(G > t)` with the standard survival function `standard`.
+    #[inline]
+    fn tail(&self, t: f64, standard: fn(f64) -> f64) -> f64 {
         let sd = self.sd();
         if sd > 0.0 {
-            sf_upper((t - self.mean) / sd)
+            standard((t - self.mean) / sd)
         } else if t < self.mean {
             1.0
         } else {
