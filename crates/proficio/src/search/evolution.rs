@@ -809,6 +809,23 @@ fn sort_population(population: &mut [Candidate]) {
 }
 
 impl Evolution {
+    /// The CP engine's settings for one repair or rescue: its surrogate and
+    /// step limit, within its own time and the search's deadline; `None`
+    /// when no time is left.
+    fn repair_config(&self, problem: &SearchProblem<'_>, repair: &Repair) -> Option<CpConfig> {
+        let mut time = Duration::from_secs_f64(repair.seconds);
+        if let Some(deadline) = self.deadline {
+            time = time.min(deadline.saturating_duration_since(Instant::now()));
+        }
+        (!time.is_zero()).then(|| CpConfig {
+            durations: repair.surrogate,
+            time_limit: time,
+            warm_start: None,
+            pinned: problem.pinned.clone(),
+            step_limit: Some(repair.steps),
+        })
+    }
+
     /// One large-neighbourhood repair of `best` ([`Repair`]), within the
     /// search's deadline.
     fn repaired(
@@ -818,21 +835,8 @@ impl Evolution {
         repair: &Repair,
         rng: &mut ChaCha8Rng,
     ) -> Option<Vec<Vec<JobId>>> {
-        let mut time = Duration::from_secs_f64(repair.seconds);
-        if let Some(deadline) = self.deadline {
-            time = time.min(deadline.saturating_duration_since(Instant::now()));
-        }
-        if time.is_zero() {
-            return None;
-        }
+        let config = self.repair_config(problem, repair)?;
         let free = cp::neighbourhood(problem.problem, &best.schedule, repair.size, rng);
-        let config = CpConfig {
-            durations: repair.surrogate,
-            time_limit: time,
-            warm_start: None,
-            pinned: problem.pinned.clone(),
-            step_limit: Some(repair.steps),
-        };
         cp::repair(problem.problem, &best.schedule, &free, &config)
             .map(|(schedule, _)| schedule.lists().to_vec())
     }
@@ -847,21 +851,8 @@ impl Evolution {
         best: &Candidate,
         rescue: &Repair,
     ) -> Option<Vec<Vec<JobId>>> {
-        let mut time = Duration::from_secs_f64(rescue.seconds);
-        if let Some(deadline) = self.deadline {
-            time = time.min(deadline.saturating_duration_since(Instant::now()));
-        }
-        if time.is_zero() {
-            return None;
-        }
+        let config = self.repair_config(problem, rescue)?;
         let free = rescue_neighbourhood(problem, &best.schedule, rescue.size)?;
-        let config = CpConfig {
-            durations: rescue.surrogate,
-            time_limit: time,
-            warm_start: None,
-            pinned: problem.pinned.clone(),
-            step_limit: Some(rescue.steps),
-        };
         cp::rescue(problem.problem, &best.schedule, &free, &config)
             .map(|schedule| schedule.lists().to_vec())
     }

@@ -11,7 +11,7 @@ use crate::schedule::Schedule;
 use crate::timing::Plan;
 
 use super::frame::Frame;
-use super::solve::run;
+use super::solve::{Found, run};
 use super::{CpConfig, check_schedule};
 
 /// Large-neighbourhood repair: re-assigns and re-sequences the jobs of `free`
@@ -27,17 +27,9 @@ pub fn repair(
     free: &[JobId],
     config: &CpConfig,
 ) -> Option<(Schedule, f64)> {
-    check_schedule(problem, schedule).ok()?;
+    let best = reoptimised(problem, schedule, free, config)?;
     let before = Plan::new(problem, schedule).expected_timing();
-    let config = CpConfig {
-        warm_start: Some(schedule.clone()),
-        ..config.clone()
-    };
-    let mut frame = Frame::pinned(problem, &config).ok()?;
-    frame.keep(problem, schedule, free).ok()?;
-    let run = run(problem, &config, &frame, Some(schedule)).ok()?;
     let met = |slack: &[f64]| slack.iter().all(|&s| s >= 0.0);
-    let best = run.best?;
     let improves = best.solution.makespan < before.makespan - 1e-9 * before.makespan.abs().max(1.0)
         || !met(&before.deadline_slack);
     improves.then_some((best.solution.schedule, best.solution.makespan))
@@ -56,6 +48,21 @@ pub fn rescue(
     free: &[JobId],
     config: &CpConfig,
 ) -> Option<Schedule> {
+    let found = reoptimised(problem, schedule, free, config)?
+        .solution
+        .schedule;
+    (found != *schedule).then_some(found)
+}
+
+/// The CP engine's best schedule with `free` re-optimised and every other
+/// job kept on its agent and in its order (`schedule` the warm start), for
+/// [`repair`] and [`rescue`], which differ only in what they keep.
+fn reoptimised(
+    problem: &Problem,
+    schedule: &Schedule,
+    free: &[JobId],
+    config: &CpConfig,
+) -> Option<Found> {
     check_schedule(problem, schedule).ok()?;
     let config = CpConfig {
         warm_start: Some(schedule.clone()),
@@ -63,9 +70,7 @@ pub fn rescue(
     };
     let mut frame = Frame::pinned(problem, &config).ok()?;
     frame.keep(problem, schedule, free).ok()?;
-    let run = run(problem, &config, &frame, Some(schedule)).ok()?;
-    let found = run.best?.solution.schedule;
-    (found != *schedule).then_some(found)
+    run(problem, &config, &frame, Some(schedule)).ok()?.best
 }
 
 /// Draws the free jobs of a repair step: with probability 1/2 the jobs that
