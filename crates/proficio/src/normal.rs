@@ -189,7 +189,15 @@ pub fn approx_log_cdf_and_ratio(z: f64) -> (f64, f64) {
     let density = pdf(z);
     let tail = density * tail_over_pdf;
     if z >= 0.0 {
-        ((-tail).ln_1p(), density / (1.0 - tail))
+        // -ln(1 - q) = q + q^2/2 + q^3/3 + ..., whose first three terms are
+        // within q^3 / 4 relative below q = 0.01: far inside the
+        // approximation's own error, at a fraction of `ln_1p`'s cost.
+        let log_cdf = if tail < 0.01 {
+            -tail * (1.0 + tail * (0.5 + tail * (1.0 / 3.0)))
+        } else {
+            (-tail).ln_1p()
+        };
+        (log_cdf, density / (1.0 - tail))
     } else {
         // Phi(z) = tail, so ln Phi = ln phi + ln(tail / phi).
         (

@@ -272,6 +272,7 @@ impl Budget {
     fn new(eta: f64) -> Budget {
         Budget {
             general: std::cell::Cell::new(0),
+            coarse: false,
             eta,
             z_low: -inverse_sf(eta),
             z_start: std::array::from_fn(|m| inverse_sf(eta / m.max(1) as f64)),
@@ -284,6 +285,12 @@ impl Budget {
 struct Budget {
     /// How many maxes took the general construction (not the fast path).
     general: std::cell::Cell<usize>,
+    /// Whether the pass only counts the maxes that take the general
+    /// construction ([`BoundWorkspace::run`]'s first pass): their chords
+    /// are then built from a few steering steps and the cheap tails, close
+    /// enough to the exact ones for the later maxes to take the same paths,
+    /// and its charges are not a bound.
+    coarse: bool,
     /// Upper-tail probability allowed per max.
     eta: f64,
     /// `Phi^-1(eta)`, the level of the lower end of a max's interval.
@@ -435,7 +442,11 @@ fn bound_max_random(inputs: &[Input], budget: &Budget) -> (Gaussian, LowerPath, 
         .iter()
         .map(|x| x.mean + x.sd * z_start)
         .fold(f64::NEG_INFINITY, f64::max);
-    let (y_b, log_pb) = upper_level(inputs, budget.eta, start);
+    let (y_b, log_pb) = if budget.coarse {
+        coarse_upper_level(inputs, budget.eta, start)
+    } else {
+        upper_level(inputs, budget.eta, start)
+    };
     let charge_high = (-log_pb.exp_m1()).clamp(0.0, 1.0);
 
     // The lower end: the best lower path's eta quantile.
@@ -461,7 +472,12 @@ fn bound_max_random(inputs: &[Input], budget: &Budget) -> (Gaussian, LowerPath, 
     let charge_low = low.below(y_a);
     // Probit coordinates rounded down keep the chord valid (each end then lies
     // on or above the max's quantile curve), so the quick quantiles suffice.
-    let z_a = crate::normal::log_quantile_below(log_p(y_a));
+    let log_pa = if budget.coarse {
+        coarse_log_p(inputs, y_a)
+    } else {
+        log_p(y_a)
+    };
+    let z_a = crate::normal::log_quantile_below(log_pa);
     let z_b = crate::normal::upper_quantile_below(charge_high.max(1e-300));
     let sigma = spread / (z_b - z_a);
     let mean = y_b - sigma * z_b;
@@ -563,30 +579,35 @@ fn product_quantile(inputs: &[Input], tail: f64) -> f64 {
 /// nearly quadratic, so the iteration converges in a few steps from either
 /// side (plain Newton on `ln p`, which is flat there, crawls). The steps use
 /// a cheap approximation of the normal tail; only the final point is
-/// evaluated exactly, which is all the callers rely on.
+/// evaluated exactly, which is all the callers rely on: any `y` gives a valid
+/// chord end or quantile bound once its own `ln p(y)` is known.
+///
+/// Newton converges quadratically here: for one input of spread `sd` at a
+/// standard level `z > 0`, `g = ln sf` has `g''/(2 g') = lambda' / (2 lambda sd)`
+/// with the inverse Mills ratio `lambda > z`, `0 < lambda' < 1`, so a step of
+/// `e` leaves an error below `e^2 / sd` (for `z` above about 0.8, where every
+/// level the callers ask for lies). Once a step is below
+/// `sqrt(tolerance * sd_min)` the next one would be below the tolerance, and
+/// the loop stops after taking it, which saves the evaluation that only
+/// confirmed convergence.
 fn upper_level(inputs: &[Input], tail: f64, start: f64) -> (f64, f64) {
     let target = (-(-tail).ln_1p()).ln();
+    let (mut sd_max, mut sd_min) = (0.0f64, f64::INFINITY);
+    for x in inputs.iter().filter(|x| x.sd > 0.0) {
+        sd_max = sd_max.max(x.sd);
+        sd_min = sd_min.min(x.sd);
+    }
     // The level is needed to a small fraction of the spread, not to rounding.
-    let tolerance = 1e-7 * inputs.iter().map(|x| x.sd).fold(0.0, f64::max) + 1e-12 * start.abs();
+    let tolerance = 1e-7 * sd_max + 1e-12 * start.abs();
+    let settle = (tolerance * sd_min.min(sd_max)).sqrt();
     let mut y = start;
     for _ in 0..30 {
-        let mut l = 0.0;
-        let mut slope = 0.0;
-        for x in inputs {
-            if x.sd > 0.0 {
-                let (lc, ratio) = crate::normal::approx_log_cdf_and_ratio((y - x.mean) / x.sd);
-                l += lc;
-                slope += ratio / x.sd;
-            } else if y < x.mean {
-                l = f64::NEG_INFINITY;
-            }
-        }
+        let (l, slope) = steering(inputs, y);
         if l >= 0.0 || !l.is_finite() || slope.is_nan() || slope <= 0.0 {
             // p(y) = 1 to rounding (far above) or 0 (below a constant): step
             // towards the bulk by the largest spread and try again.
-            let spread = inputs.iter().map(|x| x.sd).fold(0.0, f64::max).max(1e-9);
             if l == 0.0 {
-                y -= spread;
+                y -= sd_max.max(1e-9);
                 continue;
             }
             break;
@@ -596,9 +617,63 @@ fn upper_level(inputs: &[Input], tail: f64, start: f64) -> (f64, f64) {
             break;
         }
         y -= step;
+        if step.abs() <= settle {
+            break;
+        }
     }
     let log_p = inputs.iter().map(|x| x.log_cdf(y)).sum();
     (y, log_p)
+}
+
+/// How many maxes and clamps could take a charge: every slot with two or more
+/// inputs, every clamp that is not far out in the tail, and the makespan.
+fn candidates(plan: &Plan) -> usize {
+    let (means, sds, mins) = (plan.curve_means(), plan.sds(), plan.mins());
+    (0..plan.len())
+        .map(|s| {
+            let clamped = sds[s] > 0.0 && (mins[s] - means[s]) / sds[s] > -7.0;
+            usize::from(plan.inputs(s).0.len() >= 2) + usize::from(clamped)
+        })
+        .sum::<usize>()
+        + 1
+}
+
+/// [`upper_level`] for a counting pass: two steering steps, and the cheap
+/// tails' `ln p` at the point reached.
+fn coarse_upper_level(inputs: &[Input], tail: f64, start: f64) -> (f64, f64) {
+    let target = (-(-tail).ln_1p()).ln();
+    let mut y = start;
+    for _ in 0..2 {
+        let (l, slope) = steering(inputs, y);
+        if !(l < 0.0 && l.is_finite() && slope > 0.0) {
+            break;
+        }
+        y -= ((-l).ln() - target) * l / slope;
+    }
+    (y, coarse_log_p(inputs, y))
+}
+
+/// The cheap tails' `ln p(y)` for a counting pass.
+fn coarse_log_p(inputs: &[Input], y: f64) -> f64 {
+    steering(inputs, y).0
+}
+
+/// `ln p(y)` and `d ln p / dy` from the cheap tails
+/// ([`crate::normal::approx_log_cdf_and_ratio`]): what Newton's steps read.
+#[inline]
+fn steering(inputs: &[Input], y: f64) -> (f64, f64) {
+    let mut l = 0.0;
+    let mut slope = 0.0;
+    for x in inputs {
+        if x.sd > 0.0 {
+            let (lc, ratio) = crate::normal::approx_log_cdf_and_ratio((y - x.mean) / x.sd);
+            l += lc;
+            slope += ratio / x.sd;
+        } else if y < x.mean {
+            l = f64::NEG_INFINITY;
+        }
+    }
+    (l, slope)
 }
 
 impl BoundWorkspace {
@@ -627,34 +702,43 @@ impl BoundWorkspace {
         report: bool,
     ) -> BoundSummary {
         let budget_total = config.budget * risk;
-        let (means, sds, mins) = (plan.curve_means(), plan.sds(), plan.mins());
-        let candidates = (0..plan.len())
-            .map(|s| {
-                let clamped = sds[s] > 0.0 && (mins[s] - means[s]) / sds[s] > -7.0;
-                usize::from(plan.inputs(s).0.len() >= 2) + usize::from(clamped)
-            })
-            .sum::<usize>()
-            + 1;
-        let first = Budget::new(budget_total / (2.0 * candidates as f64));
-        let mut summary = self.pass(plan, risk, &first, report);
-        let general = first.general.get() + 1;
-        if general < candidates && config.refine {
-            let second = Budget::new(budget_total / (2.0 * general as f64));
-            let tighter = self.pass(plan, risk, &second, report);
-            if tighter.charge <= budget_total {
-                return tighter;
-            }
-            summary = self.pass(plan, risk, &first, report);
+        let candidates = candidates(plan);
+        let eta_first = budget_total / (2.0 * candidates as f64);
+        if !config.refine {
+            let (charge, makespan) = self.pass(plan, &Budget::new(eta_first));
+            return self.summarise(plan, risk, charge, makespan, report);
         }
-        summary
+        // The first pass only counts the maxes that need the general
+        // construction, so it builds their chords coarsely; the count is
+        // the exact pass's wherever every later max takes the same path (a
+        // test checks it on generated problems), and any count gives a valid
+        // bound, because the pass kept is exact and within the budget.
+        let mut first = Budget::new(eta_first);
+        first.coarse = true;
+        self.pass(plan, &first);
+        let general = first.general.get() + 1;
+        if general < candidates {
+            let second = Budget::new(budget_total / (2.0 * general as f64));
+            let (tighter, makespan) = self.pass(plan, &second);
+            if tighter <= budget_total {
+                return self.summarise(plan, risk, tighter, makespan, report);
+            }
+        }
+        let (charge, makespan) = self.pass(plan, &Budget::new(eta_first));
+        self.summarise(plan, risk, charge, makespan, report)
     }
 
-    /// One topological pass with a fixed per-max budget.
-    fn pass(&mut self, plan: &Plan, risk: f64, budget: &Budget, report: bool) -> BoundSummary {
+    /// One topological pass with a fixed per-max budget: every slot's finish
+    /// and the sinks, with the pass's charge and the makespan's chord.
+    fn pass(&mut self, plan: &Plan, budget: &Budget) -> (f64, Gaussian) {
         let n = plan.len();
         self.finish.clear();
         self.finish_low.clear();
         self.start_low.clear();
+        // One allocation each for a new workspace, not a doubling per power of two.
+        self.finish.reserve(n);
+        self.finish_low.reserve(n);
+        self.start_low.reserve(n);
         let (means, sds, mins, maxs) = (plan.curve_means(), plan.sds(), plan.mins(), plan.maxs());
         let mut charge = 0.0;
         for s in 0..n {
@@ -721,6 +805,19 @@ impl BoundWorkspace {
         } else {
             bound_max(&self.sinks, budget).0
         };
+        (charge, makespan)
+    }
+
+    /// The summary of the pass that filled the workspace; with `report`, each
+    /// deadline's miss probability and the makespan's quantile too.
+    fn summarise(
+        &mut self,
+        plan: &Plan,
+        risk: f64,
+        charge: f64,
+        makespan: Gaussian,
+        report: bool,
+    ) -> BoundSummary {
         if !report {
             return BoundSummary {
                 makespan,
@@ -1195,7 +1292,12 @@ pub fn estimate(problem: &Problem, plan: &Plan, config: &BoundConfig) -> Estimat
         .iter()
         .map(|&p| QuantilePoint {
             p,
-            makespan: workspace.makespan_quantile(p, summary.charge),
+            // The pass already read the quantile at the problem's own level.
+            makespan: if p.to_bits() == (1.0 - problem.risk()).to_bits() {
+                summary.quantile
+            } else {
+                workspace.makespan_quantile(p, summary.charge)
+            },
         })
         .collect();
     let (mean, sd) = moments_with(
@@ -1278,6 +1380,33 @@ mod tests {
             checked += 1;
         }
         assert!(checked > 1000, "only {checked} points in range");
+    }
+
+    #[test]
+    fn the_counting_pass_counts_the_general_maxes_of_the_exact_one() {
+        // The refined run takes its second budget from the counting pass; on
+        // these problems the count is the exact first pass's, so the run's
+        // result is the one the exact first pass would give.
+        let mut workspace = BoundWorkspace::default();
+        for (jobs, agents) in [(25, 3), (50, 3), (100, 3), (400, 5), (1000, 10)] {
+            for seed in 1..=8 {
+                let problem = crate::generate::generated_problem(jobs, agents, seed);
+                let schedule = crate::search::greedy::earliest_deadline_first(&problem);
+                let plan = Plan::new(&problem, &schedule);
+                let eta = BoundConfig::default().budget * problem.risk()
+                    / (2.0 * candidates(&plan) as f64);
+                let exact = Budget::new(eta);
+                workspace.pass(&plan, &exact);
+                let mut coarse = Budget::new(eta);
+                coarse.coarse = true;
+                workspace.pass(&plan, &coarse);
+                assert_eq!(
+                    coarse.general.get(),
+                    exact.general.get(),
+                    "{jobs} x {agents}, seed {seed}"
+                );
+            }
+        }
     }
 
     #[test]
