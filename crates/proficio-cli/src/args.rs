@@ -114,23 +114,44 @@ pub enum Command {
 
 /// `proficio serve`.
 #[derive(Debug, Args)]
+#[command(after_long_help = SERVE_HELP)]
 pub struct ServeArgs {
     /// Where sessions are kept: a PostgreSQL URL (`postgres://USER:PASSWORD@HOST:PORT/DB`
     /// or `postgresql://...`, plain connections without TLS, for a database on this machine
     /// or the lab's network; several consoles may share it), or else the path of an SQLite
-    /// file (created if missing).
-    #[arg(long, default_value = "proficio.db", value_name = "PATH|URL")]
+    /// file (created if missing). Give a URL with a password in `PROFICIO_DB` rather than
+    /// here, where `ps` and the shell's history show it.
+    #[arg(
+        long,
+        env = "PROFICIO_DB",
+        hide_env_values = true,
+        default_value = "proficio.db",
+        value_name = "PATH|URL"
+    )]
     pub db: String,
     /// The address to listen on; one beyond this machine needs `--token`.
     #[arg(long, default_value = "127.0.0.1:8080")]
     pub addr: std::net::SocketAddr,
-    /// Every write then needs `Authorization: Bearer TOKEN` (the pages ask for it).
-    #[arg(long)]
+    /// Every API request then needs `Authorization: Bearer TOKEN`, and every page a
+    /// sign-in with it (`/login`). Prefer `PROFICIO_TOKEN`: a flag shows in `ps`.
+    #[arg(long, env = "PROFICIO_TOKEN", hide_env_values = true)]
     pub token: Option<String>,
     /// Each round's search stops after this many seconds at the latest.
     #[arg(long, default_value_t = proficio_console::DEFAULT_TIME_LIMIT)]
     pub time_limit: f64,
+    /// No line per request on stderr.
+    #[arg(long)]
+    pub quiet: bool,
 }
+
+const SERVE_HELP: &str = "\
+Secrets: `PROFICIO_TOKEN` and `PROFICIO_DB` give the token and the store from the environment
+(a flag given as well wins). Prefer them for a token or a database password: the command line
+shows in `ps` and in the shell's history.
+
+Each request is logged on stderr as one line (method, path without its query, status, milliseconds)
+unless `--quiet`. SIGTERM or Ctrl-C stops the console gracefully: it stops accepting connections,
+finishes the requests in flight and exits 0.";
 
 /// What to do with recorded study data.
 #[derive(Debug, Subcommand)]

@@ -26,6 +26,9 @@ pub enum Failure {
     Usage(String),
     /// Writing the output failed.
     Output(std::io::Error),
+    /// The work itself failed after it started (a server that stopped
+    /// serving): the message says why.
+    Failed(String),
     /// An outside program the command needs could not run or failed.
     External {
         /// The command line, as a user would type it.
@@ -49,7 +52,7 @@ impl Failure {
             | Failure::Usage(_)
             | Failure::External { .. }
             | Failure::Reported { .. } => 2,
-            Failure::Output(_) => 1,
+            Failure::Output(_) | Failure::Failed(_) => 1,
         }
     }
 
@@ -66,7 +69,7 @@ impl fmt::Display for Failure {
             Failure::Unreadable { file, error } => {
                 write!(f, "{}: cannot read: {error}", display_name(file))
             }
-            Failure::Usage(message) => f.write_str(message),
+            Failure::Usage(message) | Failure::Failed(message) => f.write_str(message),
             Failure::Output(error) => write!(f, "cannot write output: {error}"),
             Failure::External { command, detail } => {
                 write!(f, "`{command}` failed: {}", detail.trim_end())

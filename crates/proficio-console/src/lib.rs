@@ -11,6 +11,7 @@
 
 pub mod api;
 pub mod pages;
+pub mod serve;
 pub mod store;
 
 use std::net::SocketAddr;
@@ -199,25 +200,28 @@ pub struct ServeOptions {
     pub db: String,
     /// The address to listen on.
     pub addr: SocketAddr,
-    /// The write token.
+    /// The token every API request and every page needs ([`Config::token`]).
     pub token: Option<String>,
     /// The per-round search time limit, seconds.
     pub time_limit: f64,
+    /// No line per request on stderr ([`serve::log_request`]).
+    pub quiet: bool,
 }
 
 /// Why [`run`] stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum ServeError {
-    /// The options cannot be used, or the store they name cannot be opened
-    /// (`proficio serve` exits with status 2).
+    /// The options cannot be used, the address cannot be listened on, or the
+    /// store they name cannot be opened (`proficio serve` exits with status 2).
     #[error("{0}")]
     Setup(String),
-    /// Listening or serving failed (status 1).
+    /// Serving failed (status 1).
     #[error("{0}")]
     Serve(String),
 }
 
-/// Opens the store, listens and serves until Ctrl-C (blocking; builds its own runtime).
+/// Listens, opens the store and serves until SIGTERM or Ctrl-C, then
+/// finishes the requests in flight (blocking; builds its own runtime).
 pub fn run(options: ServeOptions) -> Result<(), ServeError> {
     check_bind(options.addr, options.token.as_deref()).map_err(ServeError::Setup)?;
     if !(options.time_limit.is_finite() && options.time_limit > 0.0) {
@@ -226,6 +230,9 @@ pub fn run(options: ServeOptions) -> Result<(), ServeError> {
             options.time_limit
         )));
     }
+    // The address before the store: a console that cannot listen should not
+    // create an SQLite file or run migrations first.
+    let listener = serve::listen(options.addr).map_err(ServeError::Setup)?;
     // Opened before the runtime exists: the PostgreSQL client blocks, which
     // is not allowed on an async thread.
     let store = store::open(&options.db).map_err(|e| ServeError::Setup(e.0))?;
@@ -238,9 +245,11 @@ pub fn run(options: ServeOptions) -> Result<(), ServeError> {
         .enable_all()
         .build()
         .map_err(|e| ServeError::Serve(e.to_string()))?;
+    // Dropping the runtime at the end waits for every blocking task (the
+    // store's writes, a round's search) to return, so a request whose client
+    // went away still finishes its one transaction.
     runtime.block_on(async move {
-        let listener = tokio::net::TcpListener::bind(options.addr)
-            .await
+        let listener = tokio::net::TcpListener::from_std(listener)
             .map_err(|e| ServeError::Serve(format!("cannot listen on {}: {e}", options.addr)))?;
         let local = listener
             .local_addr()
@@ -253,13 +262,18 @@ pub fn run(options: ServeOptions) -> Result<(), ServeError> {
                 time_limit: options.time_limit,
             },
         );
+        let app = if options.quiet {
+            app
+        } else {
+            app.layer(axum::middleware::from_fn(serve::log_request))
+        };
         axum::serve(listener, app)
-            .with_graceful_shutdown(async {
-                let _ = tokio::signal::ctrl_c().await;
-            })
+            .with_graceful_shutdown(serve::shutdown_signal())
             .await
             .map_err(|e| ServeError::Serve(e.to_string()))
-    })
+    })?;
+    eprintln!("proficio: stopped");
+    Ok(())
 }
 
 #[cfg(test)]
