@@ -2,27 +2,25 @@
 //! page with the announcement, the schedule as an SVG Gantt chart and a form
 //! of one seconds field per job, and a summary page ([`summary`]) with the
 //! makespan by round, each person's learning curves and the questionnaire.
-//! Everything user-supplied goes through [`escape`].
+//! Pages are maud templates, which escape every value they are given; the
+//! only markup let through as it is is the charts' SVG (drawn, and escaped,
+//! by `proficio_lab::chart`) and the style sheet.
 
 pub mod summary;
 
 /// The charts, drawn by the lab's chart module (the console's own line
 /// charts moved there); kept under their old path.
 pub use proficio_lab::chart as plot;
-/// Escapes text for HTML content and quoted attribute values: the chart
-/// module's, so that pages and charts escape alike.
-pub use proficio_lab::chart::escape;
 /// The colour of a label on a bar (black or white), as the Gantt chart picks it.
 pub use proficio_lab::chart::label_ink;
-
-use std::fmt::Write as _;
 
 use axum::Router;
 use axum::extract::rejection::PathRejection;
 use axum::extract::{Form, Multipart, Path, State};
 use axum::http::StatusCode;
-use axum::response::{Html, IntoResponse, Redirect, Response};
+use axum::response::{IntoResponse, Redirect, Response};
 use axum::routing::{get, post};
+use maud::{DOCTYPE, Markup, PreEscaped, html};
 use proficio::format::{FORMAT_VERSION, ObservationEntry, ObservationsFile};
 use proficio::online::session::match_times;
 use proficio::online::{Session, Strategy};
@@ -63,107 +61,134 @@ label{display:block;margin:.5rem 0}input,select,button{font-size:1.1rem;padding:
 .error{color:#b00020;margin-left:.5rem}.times label{white-space:nowrap}.announcement{font-size:1.3rem;font-style:italic}\
 svg{max-width:100%;height:auto}";
 
-fn page(title: &str, body: &str) -> String {
+fn page(title: &str, body: Markup) -> Markup {
     styled_page(title, "", body)
 }
 
 /// A page with `extra` style rules after the shared ones (for rules only one
 /// page needs).
-fn styled_page(title: &str, extra: &str, body: &str) -> String {
-    format!(
-        "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\
-         <title>{}</title><style>{STYLE}{extra}</style></head><body>{body}</body></html>",
-        escape(title)
-    )
+fn styled_page(title: &str, extra: &'static str, body: Markup) -> Markup {
+    html! {
+        (DOCTYPE)
+        html lang="en" {
+            head {
+                meta charset="utf-8";
+                meta name="viewport" content="width=device-width, initial-scale=1";
+                title { (title) }
+                style { (PreEscaped(STYLE)) (PreEscaped(extra)) }
+            }
+            body { (body) }
+        }
+    }
 }
 
-fn token_field(state: &AppState) -> &'static str {
-    if state.config.token.is_some() {
-        "<label>Token <input type=\"password\" name=\"token\" autocomplete=\"current-password\"></label>"
-    } else {
-        ""
+/// An SVG chart of `proficio_lab::chart`, which escapes its own text.
+fn chart(svg: String) -> PreEscaped<String> {
+    PreEscaped(svg)
+}
+
+fn token_field(state: &AppState) -> Markup {
+    html! {
+        @if state.config.token.is_some() {
+            label { "Token " input type="password" name="token" autocomplete="current-password"; }
+        }
     }
 }
 
 fn error_page(error: ApiError) -> Response {
-    let body = format!(
-        "<h1>Error</h1><p class=\"error\">{}</p><p><a href=\"/\">Sessions</a></p>",
-        escape(&error.message)
-    );
-    (error.status, Html(page("Error", &body))).into_response()
+    let body = html! {
+        h1 { "Error" }
+        p.error { (error.message) }
+        p { a href="/" { "Sessions" } }
+    };
+    (error.status, page("Error", body)).into_response()
 }
 
-fn index_html(state: &AppState, sessions: &[StoredSession], message: Option<&str>) -> String {
-    let mut body = String::from("<h1>proficio sessions</h1>");
-    if sessions.is_empty() {
-        body.push_str("<p>No sessions yet.</p>");
-    } else {
-        body.push_str(
-            "<table><tr><th>id</th><th>name</th><th>strategy</th><th>round</th><th></th></tr>",
-        );
-        for stored in sessions {
-            let s = SessionSummary::of(stored);
-            let progress = if s.finished {
-                format!("finished ({} rounds)", s.rounds)
-            } else {
-                format!("{} of {}", s.round, s.rounds)
-            };
-            let _ = write!(
-                body,
-                "<tr><td>{id}</td><td>{name}</td><td>{strategy}{drawn}</td><td>{progress}</td>\
-                 <td><a href=\"/sessions/{id}\">open</a> · <a href=\"/sessions/{id}/summary\">summary</a></td></tr>",
-                id = s.id,
-                name = escape(&s.name),
-                strategy = escape(&s.strategy),
-                drawn = if s.drawn { " (drawn)" } else { "" },
-            );
+fn index_html(state: &AppState, sessions: &[StoredSession], message: Option<&str>) -> Markup {
+    let body = html! {
+        h1 { "proficio sessions" }
+        @if sessions.is_empty() {
+            p { "No sessions yet." }
+        } @else {
+            table {
+                tr { th { "id" } th { "name" } th { "strategy" } th { "round" } th {} }
+                @for stored in sessions {
+                    @let s = SessionSummary::of(stored);
+                    tr {
+                        td { (s.id) }
+                        td { (s.name) }
+                        td { (s.strategy) @if s.drawn { " (drawn)" } }
+                        td {
+                            @if s.finished {
+                                "finished (" (s.rounds) " rounds)"
+                            } @else {
+                                (s.round) " of " (s.rounds)
+                            }
+                        }
+                        td {
+                            a href={ "/sessions/" (s.id) } { "open" }
+                            " · "
+                            a href={ "/sessions/" (s.id) "/summary" } { "summary" }
+                        }
+                    }
+                }
+            }
         }
-        body.push_str("</table>");
-    }
-    body.push_str(
-        "<p><a href=\"/api/export.csv\">Export every session (study CSV)</a></p><h2>New session</h2>",
-    );
-    if let Some(message) = message {
-        let _ = write!(body, "<p class=\"error\">{}</p>", escape(message));
-    }
-    let strategies: String = Strategy::ALL
-        .iter()
-        .map(|s| format!("<option>{}</option>", s.as_str()))
-        .collect();
-    let _ = write!(
-        body,
-        "<form method=\"post\" action=\"/sessions\" enctype=\"multipart/form-data\">\
-         <label>Name <input name=\"name\" maxlength=\"{max}\"></label>\
-         <label>Problem <select name=\"source\"><option value=\"lego\">the bundled LEGO cell</option>\
-         <option value=\"upload\">the uploaded file</option></select>\
-         <input type=\"file\" name=\"problem\" accept=\".json,application/json\"></label>\
-         {people}\
-         <label>Strategy <select name=\"strategy\"><option>random</option>{strategies}</select></label>\
-         <label>Rounds <input type=\"number\" name=\"rounds\" value=\"5\" min=\"1\" max=\"{rounds}\"></label>\
-         {token}<button type=\"submit\">Create</button></form>",
-        max = api::MAX_NAME,
-        rounds = crate::MAX_ROUNDS,
-        token = token_field(state),
-        people = people_field(),
-    );
-    page("proficio sessions", &body)
+        p { a href="/api/export.csv" { "Export every session (study CSV)" } }
+        h2 { "New session" }
+        @if let Some(message) = message {
+            p.error { (message) }
+        }
+        form method="post" action="/sessions" enctype="multipart/form-data" {
+            label { "Name " input name="name" maxlength=(api::MAX_NAME); }
+            label {
+                "Problem "
+                select name="source" {
+                    option value="lego" { "the bundled LEGO cell" }
+                    option value="upload" { "the uploaded file" }
+                }
+                input type="file" name="problem" accept=".json,application/json";
+            }
+            (people_field())
+            label {
+                "Strategy "
+                select name="strategy" {
+                    option { "random" }
+                    @for strategy in Strategy::ALL {
+                        option { (strategy.as_str()) }
+                    }
+                }
+            }
+            label {
+                "Rounds "
+                input type="number" name="rounds" value="5" min="1" max=(crate::MAX_ROUNDS);
+            }
+            (token_field(state))
+            button type="submit" { "Create" }
+        }
+    };
+    page("proficio sessions", body)
 }
 
 /// The create form's field for the people's names: one list, comma-separated,
 /// in the order of the problem's people, so that it serves the bundled cell
 /// and any uploaded problem alike.
-fn people_field() -> String {
+fn people_field() -> Markup {
     let lego: Vec<String> = serde_json::from_str::<proficio::format::ProblemFile>(LEGO_CELL)
         .map(|p| p.people().iter().map(|s| s.to_string()).collect())
         .unwrap_or_default();
-    format!(
-        "<label>The people's names <input name=\"people\" size=\"30\" placeholder=\"{}\"> \
-         <small>comma-separated, in the order of the problem's people (the LEGO cell's are {}); \
-         empty keeps the problem's names</small></label>",
-        escape(&lego.join(", ")),
-        escape(&lego.join(" and "))
-    )
+    html! {
+        label {
+            "The people's names "
+            input name="people" size="30" placeholder=(lego.join(", "));
+            " "
+            small {
+                "comma-separated, in the order of the problem's people (the LEGO cell's are "
+                (lego.join(" and "))
+                "); empty keeps the problem's names"
+            }
+        }
+    }
 }
 
 /// The names of the create form's `people` field: empty for a blank field,
@@ -182,7 +207,7 @@ async fn index(State(state): State<AppState>) -> Response {
         blocking(move || Ok(state.store.list()?)).await
     };
     match listed {
-        Ok(sessions) => Html(index_html(&state, &sessions, None)).into_response(),
+        Ok(sessions) => index_html(&state, &sessions, None).into_response(),
         Err(e) => error_page(e),
     }
 }
@@ -197,7 +222,7 @@ async fn create_form(State(state): State<AppState>, multipart: Multipart) -> Res
                 .unwrap_or_default();
             (
                 error.status,
-                Html(index_html(&state, &sessions, Some(&error.message))),
+                index_html(&state, &sessions, Some(&error.message)),
             )
                 .into_response()
         }
@@ -337,145 +362,145 @@ fn session_html(
     values: &[String],
     field_errors: &[Option<String>],
     message: Option<&str>,
-) -> String {
+) -> Markup {
     let summary = SessionSummary::of(stored);
     let title = if stored.name.is_empty() {
         format!("Session {}", stored.id)
     } else {
         format!("Session {}: {}", stored.id, stored.name)
     };
-    let mut body = format!(
-        "<p><a href=\"/\">Sessions</a> · <a href=\"/sessions/{id}/summary\">Summary</a></p>\
-         <h1>{}</h1><p>Strategy {}{}, {} rounds. \
-         <a href=\"/api/sessions/{id}/export.csv\">Export (study CSV)</a></p>",
-        escape(&title),
-        escape(&summary.strategy),
-        if summary.drawn { " (drawn)" } else { "" },
-        summary.rounds,
-        id = stored.id,
-    );
-    if let Some(message) = message {
-        let _ = write!(body, "<p class=\"error\">{}</p>", escape(message));
-    }
-    match session.current() {
-        Some(open) => {
-            let _ = write!(
-                body,
-                "<h2>Round {} of {}</h2><p class=\"announcement\">{}</p>{}\
-                 <p>Expected makespan {:.0} s.</p>{}",
-                open.round,
-                summary.rounds,
-                escape(&open.announcement),
-                moved_paragraph(&open.explored_moves()),
-                open.expected.makespan,
-                gantt_svg(session)
-            );
-            let bad: Vec<usize> = (0..field_errors.len())
-                .filter(|&i| field_errors[i].is_some())
-                .collect();
-            if let Some(&first) = bad.first() {
-                // The page comes back at its top; say so there, with a link
-                // to the first field to fix.
-                let _ = write!(
-                    body,
-                    "<p class=\"error\" role=\"alert\">Nothing was recorded: {} {} fixing. \
-                     <a href=\"#t{first}\">Go to the first</a>.</p>",
-                    bad.len(),
-                    if bad.len() == 1 {
-                        "time needs"
-                    } else {
-                        "times need"
-                    }
-                );
-            }
-            let _ = write!(
-                body,
-                "<h3>Times (seconds)</h3><form method=\"post\" action=\"/sessions/{}/rounds/{}\"><table class=\"times\">\
-                 <tr><th>agent</th><th>job</th><th>seconds</th></tr>",
-                stored.id, open.round
-            );
-            for (i, job) in form_jobs(session).iter().enumerate() {
-                let value = values.get(i).map_or("", String::as_str);
-                let error = field_errors
-                    .get(i)
-                    .and_then(Option::as_deref)
-                    .map(|e| format!("<span class=\"error\">{}</span>", escape(field_message(e))))
-                    .unwrap_or_default();
-                let _ = write!(
-                    body,
-                    "<tr><td>{agent}</td><td><label for=\"t{i}\">{job} ({task})</label></td>\
-                     <td><input id=\"t{i}\" name=\"t{i}\" inputmode=\"decimal\" required value=\"{value}\">{error}</td></tr>",
-                    agent = escape(&job.agent),
-                    job = escape(&job.job),
-                    task = escape(&job.task),
-                    value = escape(value),
-                );
-            }
-            let _ = write!(
-                body,
-                "</table>{}<button type=\"submit\">Record round {}</button></form>",
-                token_field(state),
-                open.round
-            );
-        }
-        None => {
-            let _ = write!(
-                body,
-                "<h2>The session is finished.</h2><p class=\"announcement\">\
-                 <a href=\"/sessions/{}/summary\">The summary and the questionnaire</a></p>",
-                stored.id
-            );
-        }
-    }
+    let id = stored.id;
     let finished: Vec<_> = session
         .history()
         .iter()
         .filter_map(|r| Some((r, r.makespan?)))
         .collect();
-    if !finished.is_empty() {
-        body.push_str(
-            "<h2>Rounds</h2><table><tr><th>round</th><th>makespan (s)</th><th>expected (s)</th>\
-             <th>moved by exploring</th></tr>",
-        );
-        for (round, makespan) in finished {
-            let moved = round
-                .explored_moves()
-                .iter()
-                .map(|(job, agent)| format!("{} to {}", escape(job), escape(agent)))
-                .collect::<Vec<_>>()
-                .join(", ");
-            let _ = write!(
-                body,
-                "<tr><td>{}</td><td>{makespan:.1}</td><td>{:.1}</td><td>{}</td></tr>",
-                round.round,
-                round.expected.makespan,
-                if moved.is_empty() {
-                    "none".into()
-                } else {
-                    moved
-                }
-            );
+    let body = html! {
+        p {
+            a href="/" { "Sessions" }
+            " · "
+            a href={ "/sessions/" (id) "/summary" } { "Summary" }
         }
-        body.push_str("</table>");
+        h1 { (title) }
+        p {
+            "Strategy " (summary.strategy) @if summary.drawn { " (drawn)" } ", " (summary.rounds) " rounds. "
+            a href={ "/api/sessions/" (id) "/export.csv" } { "Export (study CSV)" }
+        }
+        @if let Some(message) = message {
+            p.error { (message) }
+        }
+        @match session.current() {
+            Some(open) => {
+                h2 { "Round " (open.round) " of " (summary.rounds) }
+                p.announcement { (open.announcement) }
+                (moved_paragraph(&open.explored_moves()))
+                p { "Expected makespan " (format!("{:.0}", open.expected.makespan)) " s." }
+                (chart(gantt_svg(session)))
+                (times_form(state, id, open.round, session, values, field_errors))
+            }
+            None => {
+                h2 { "The session is finished." }
+                p.announcement {
+                    a href={ "/sessions/" (id) "/summary" } { "The summary and the questionnaire" }
+                }
+            }
+        }
+        @if !finished.is_empty() {
+            h2 { "Rounds" }
+            table {
+                tr {
+                    th { "round" } th { "makespan (s)" } th { "expected (s)" } th { "moved by exploring" }
+                }
+                @for (round, makespan) in &finished {
+                    @let moves = round.explored_moves();
+                    tr {
+                        td { (round.round) }
+                        td { (format!("{makespan:.1}")) }
+                        td { (format!("{:.1}", round.expected.makespan)) }
+                        td {
+                            @if moves.is_empty() {
+                                "none"
+                            }
+                            @for (i, (job, agent)) in moves.iter().enumerate() {
+                                @if i > 0 { ", " }
+                                (job) " to " (agent)
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    };
+    page(&title, body)
+}
+
+/// The open round's form: one seconds field per job in the schedule's
+/// order, each with what came back wrong beside it, and a line at the top
+/// when something did.
+fn times_form(
+    state: &AppState,
+    id: i64,
+    round: u32,
+    session: &Session,
+    values: &[String],
+    field_errors: &[Option<String>],
+) -> Markup {
+    let bad: Vec<usize> = (0..field_errors.len())
+        .filter(|&i| field_errors[i].is_some())
+        .collect();
+    html! {
+        @if let Some(&first) = bad.first() {
+            // The page comes back at its top; say so there, with a link to
+            // the first field to fix.
+            p.error role="alert" {
+                "Nothing was recorded: " (bad.len())
+                @if bad.len() == 1 { " time needs" } @else { " times need" }
+                " fixing. "
+                a href={ "#t" (first) } { "Go to the first" }
+                "."
+            }
+        }
+        h3 { "Times (seconds)" }
+        form method="post" action={ "/sessions/" (id) "/rounds/" (round) } {
+            table.times {
+                tr { th { "agent" } th { "job" } th { "seconds" } }
+                @for (i, job) in form_jobs(session).iter().enumerate() {
+                    @let field = format!("t{i}");
+                    tr {
+                        td { (job.agent) }
+                        td { label for=(field) { (job.job) " (" (job.task) ")" } }
+                        td {
+                            input id=(field) name=(field) inputmode="decimal" required
+                                value=(values.get(i).map_or("", String::as_str));
+                            @if let Some(error) = field_errors.get(i).and_then(Option::as_deref) {
+                                span.error { (field_message(error)) }
+                            }
+                        }
+                    }
+                }
+            }
+            (token_field(state))
+            button type="submit" { "Record round " (round) }
+        }
     }
-    page(&title, &body)
 }
 
 /// The round page's line on what exploring moved: the jobs given to another
 /// agent than the exploiting schedule would, each with that agent (nothing
 /// when the round exploits).
-fn moved_paragraph(moves: &[(String, String)]) -> String {
-    if moves.is_empty() {
-        return String::new();
+fn moved_paragraph(moves: &[(String, String)]) -> Markup {
+    html! {
+        @if !moves.is_empty() {
+            p.moved {
+                "Moved by exploring: "
+                @for (i, (job, agent)) in moves.iter().enumerate() {
+                    @if i > 0 { ", " }
+                    b { (job) } " to " (agent)
+                }
+                "."
+            }
+        }
     }
-    let items: Vec<String> = moves
-        .iter()
-        .map(|(job, agent)| format!("<b>{}</b> to {}", escape(job), escape(agent)))
-        .collect();
-    format!(
-        "<p class=\"moved\">Moved by exploring: {}.</p>",
-        items.join(", ")
-    )
 }
 
 fn load_by_path(path: Result<Path<String>, PathRejection>) -> Result<i64, ApiError> {
@@ -494,7 +519,7 @@ async fn session_page(
     let loaded = blocking(move || api::fetch(&state2, id)).await;
     match loaded {
         Ok((stored, session)) => {
-            Html(session_html(&state, &stored, &session, &[], &[], None)).into_response()
+            session_html(&state, &stored, &session, &[], &[], None).into_response()
         }
         Err(e) => error_page(e),
     }
@@ -609,14 +634,14 @@ async fn record_form(
         Ok(Ok(false)) => Redirect::to(&format!("/sessions/{id}")).into_response(),
         Ok(Err((stored, session, values, errors, message, status))) => (
             status,
-            Html(session_html(
+            session_html(
                 &state,
                 &stored,
                 &session,
                 &values,
                 &errors,
                 message.as_deref(),
-            )),
+            ),
         )
             .into_response(),
         Err(e) => error_page(e),

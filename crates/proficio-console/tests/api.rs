@@ -539,7 +539,7 @@ async fn pages_escape_a_hostile_name_and_record_a_round_from_the_form(db: Db) {
     let hostile = "<script>alert(\"x\")</script>&'";
     let view = server.create(hostile, "exploit", 2).await;
     let id = id_of(&view);
-    let escaped = "&lt;script&gt;alert(&quot;x&quot;)&lt;/script&gt;&amp;&#39;";
+    let escaped = "&lt;script&gt;alert(&quot;x&quot;)&lt;/script&gt;&amp;'";
     for path in ["/".to_string(), format!("/sessions/{id}")] {
         let html = server
             .client

@@ -400,7 +400,10 @@ async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questio
     )
     .await;
     let hostile = "<script>alert(\"x\")</script>&'";
-    let escaped = "&lt;script&gt;alert(&quot;x&quot;)&lt;/script&gt;&amp;&#39;";
+    // The pages' templates escape what HTML needs (their attributes are
+    // double-quoted, so `'` stays); the charts' SVG escapes `'` too.
+    let escaped = "&lt;script&gt;alert(&quot;x&quot;)&lt;/script&gt;&amp;'";
+    let in_chart = "&lt;script&gt;alert(&quot;x&quot;)&lt;/script&gt;&amp;&#39;";
     let form = |people: &str| {
         reqwest::multipart::Form::new()
             .text("name", "named")
@@ -413,7 +416,7 @@ async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questio
     for (people, says) in [
         (
             "ana",
-            "people: 1 name(s) for the problem&#39;s 2 people (alex, sam)",
+            "people: 1 name(s) for the problem's 2 people (alex, sam)",
         ),
         ("ana, ana", "people[1]: two agents would be called `ana`"),
         ("ana, ", "people[1]: a name must not be empty"),
@@ -478,7 +481,7 @@ async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questio
     let html = server.html("/sessions/1/summary").await;
     assert!(!html.contains("<script>"));
     assert!(html.contains(&format!("<h3>{escaped}</h3>")));
-    assert!(html.contains(&format!("aria-label=\"{escaped} at ")));
+    assert!(html.contains(&format!("aria-label=\"{in_chart} at ")));
     assert!(html.contains(&format!("name=\"person\" value=\"{escaped}\"")));
     assert!(html.contains("name=\"person\" value=\"Bo\""));
     // The questionnaire takes the new name (the form sends it back unescaped).
@@ -526,5 +529,62 @@ async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questio
         .await;
     assert_eq!(status, StatusCode::CREATED, "{named}");
     assert_eq!(template_agents(&db, id_of(&named)), ["Ana", "Bo", "sawyer"]);
+    server.stop().await;
+}
+
+/// Every page that shows a session's name, and a message that repeats what
+/// a form was given, shows it as text: the templates escape it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_session_name_with_a_script_and_quotes_comes_out_escaped_on_every_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+    let hostile = "\"><script>alert('x')</script><b title=\"";
+    let escaped = "&quot;&gt;&lt;script&gt;alert('x')&lt;/script&gt;&lt;b title=&quot;";
+    let view = server
+        .create(1, json!({"name": hostile, "strategy": "exploit"}))
+        .await;
+    let id = id_of(&view);
+    let pages = [
+        "/".to_string(),
+        format!("/sessions/{id}"),
+        format!("/sessions/{id}/summary"),
+    ];
+    let check = |path: &str, html: &str| {
+        assert!(!html.contains("<script"), "{path}: a script got through");
+        assert!(!html.contains("<b title"), "{path}: an element got through");
+        assert!(html.contains(escaped), "{path} does not show the name");
+    };
+    for path in &pages {
+        check(path, &server.html(path).await);
+    }
+    // The title too (the round page's and the summary's).
+    let round = server.html(&format!("/sessions/{id}")).await;
+    assert!(round.contains(&format!("<title>Session {id}: {escaped}</title>")));
+    // Finished, with the questionnaire's forms on the summary.
+    server.record(&view).await;
+    for path in &pages {
+        check(path, &server.html(path).await);
+    }
+    // A message that repeats the form's input: the strategy is named in it.
+    let form = reqwest::multipart::Form::new()
+        .text("source", "lego")
+        .text("strategy", hostile)
+        .text("rounds", "1");
+    let response = server
+        .client
+        .post(server.url("/sessions"))
+        .multipart(form)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
+    let html = response.text().await.unwrap();
+    assert!(
+        html.contains(&format!(
+            "<p class=\"error\">strategy: unknown strategy `{escaped}`"
+        )),
+        "{html}"
+    );
+    check("the create form's answer", &html);
     server.stop().await;
 }

@@ -8,19 +8,18 @@
 //! scores); the questionnaire is checked and stored by the JSON API's own
 //! [`api::submit_survey`].
 
-use std::fmt::Write as _;
-
 use axum::extract::rejection::PathRejection;
 use axum::extract::{Form, Path, State};
 use axum::http::StatusCode;
-use axum::response::{Html, IntoResponse, Redirect, Response};
+use axum::response::{IntoResponse, Redirect, Response};
+use maud::{Markup, html};
 use proficio::online::Session;
 use proficio::online::session::SkillProgress;
 use proficio::survey::{ANSWER_RANGE, ITEM_COUNT, ITEMS};
 
 use proficio_lab::chart::{BLUE, Chart, Mark, ORANGE};
 
-use super::{error_page, escape, load_by_path, styled_page, token_field};
+use super::{chart, error_page, load_by_path, styled_page, token_field};
 use crate::api::{self, SessionSummary, SurveyRequest, SurveyView, form_authorized, session_id};
 use crate::store::StoredSession;
 use crate::{ApiError, AppState, blocking};
@@ -188,56 +187,59 @@ pub fn curve_svg(progress: &SkillProgress) -> String {
 
 /// The learning-curve section: per person, one plot per task they have
 /// done, and the tasks they have not tried yet.
-fn curves_html(session: &Session) -> String {
+fn curves_html(session: &Session) -> Markup {
     let progress = session.people_progress();
-    let mut body = String::from(
-        "<h2 id=\"curves\">Learning curves</h2><p>Each plot is one person at one task: the line is \
-         the session's current estimate of their curve (the shaded band one standard deviation either \
-         side), the dots their recorded times.</p>",
-    );
-    if api::people(session).is_empty() {
-        body.push_str("<p>This problem has no people (human agents).</p>");
-        return body;
-    }
-    if progress.iter().all(|p| p.observed.is_empty()) {
-        body.push_str("<p>No times recorded yet: the curves appear after round 1.</p>");
-        return body;
-    }
-    for person in api::people(session) {
-        let theirs: Vec<&SkillProgress> = progress.iter().filter(|p| p.agent == person).collect();
-        let _ = write!(body, "<h3>{}</h3>", escape(&person));
-        let done: Vec<&&SkillProgress> = theirs.iter().filter(|p| !p.observed.is_empty()).collect();
-        if done.is_empty() {
-            body.push_str("<p>No recorded times yet.</p>");
-        } else {
-            body.push_str("<div class=\"plots\">");
-            for p in &done {
-                let next = p.last_repetition() + 1;
-                let _ = write!(
-                    body,
-                    "<figure>{}<figcaption>{task}: c {c:.1} s, k {k:.1} s, beta {beta:.2}, sd {sd:.1} s; \
-                     repetition {next} expected {expected:.0} s.</figcaption></figure>",
-                    curve_svg(p),
-                    task = escape(&p.task),
-                    c = p.curve.c,
-                    k = p.curve.k,
-                    beta = p.curve.beta,
-                    sd = p.sd,
-                    expected = p.expected(f64::from(next)),
-                );
+    let people = api::people(session);
+    html! {
+        h2 #curves { "Learning curves" }
+        p {
+            "Each plot is one person at one task: the line is the session's current estimate of \
+             their curve (the shaded band one standard deviation either side), the dots their \
+             recorded times."
+        }
+        @if people.is_empty() {
+            p { "This problem has no people (human agents)." }
+        } @else if progress.iter().all(|p| p.observed.is_empty()) {
+            p { "No times recorded yet: the curves appear after round 1." }
+        } @else {
+            @for person in &people {
+                @let theirs: Vec<&SkillProgress> = progress.iter().filter(|p| p.agent == *person).collect();
+                @let done: Vec<&&SkillProgress> = theirs.iter().filter(|p| !p.observed.is_empty()).collect();
+                @let untried: Vec<&str> = theirs
+                    .iter()
+                    .filter(|p| p.observed.is_empty())
+                    .map(|p| p.task.as_str())
+                    .collect();
+                h3 { (person) }
+                @if done.is_empty() {
+                    p { "No recorded times yet." }
+                } @else {
+                    div.plots {
+                        @for p in &done {
+                            @let next = p.last_repetition() + 1;
+                            figure {
+                                (chart(curve_svg(p)))
+                                figcaption {
+                                    (p.task)
+                                    (format!(
+                                        ": c {:.1} s, k {:.1} s, beta {:.2}, sd {:.1} s; repetition {next} expected {:.0} s.",
+                                        p.curve.c,
+                                        p.curve.k,
+                                        p.curve.beta,
+                                        p.sd,
+                                        p.expected(f64::from(next)),
+                                    ))
+                                }
+                            }
+                        }
+                    }
+                }
+                @if !untried.is_empty() {
+                    p { "Not tried yet: " (untried.join(", ")) "." }
+                }
             }
-            body.push_str("</div>");
-        }
-        let untried: Vec<String> = theirs
-            .iter()
-            .filter(|p| p.observed.is_empty())
-            .map(|p| escape(&p.task))
-            .collect();
-        if !untried.is_empty() {
-            let _ = write!(body, "<p>Not tried yet: {}.</p>", untried.join(", "));
         }
     }
-    body
 }
 
 /// The scale scores of those who answered, and a form for each who has not.
@@ -247,122 +249,109 @@ fn survey_html(
     session: &Session,
     surveys: &[SurveyView],
     draft: Option<&Draft>,
-) -> String {
-    let mut body = String::from("<h2 id=\"survey\">Questionnaire</h2>");
+) -> Markup {
+    let people = api::people(session);
     let waiting: Vec<String> = if session.is_finished() {
-        api::people(session)
-            .into_iter()
-            .filter(|p| !surveys.iter().any(|s| s.person == *p))
+        people
+            .iter()
+            .filter(|p| !surveys.iter().any(|s| s.person == **p))
+            .cloned()
             .collect()
     } else {
         Vec::new()
     };
     // A message about someone without a form (already answered, not a person
     // of the session, or too early) goes at the top, where it is seen.
-    if let Some(d) = draft.filter(|d| !waiting.contains(&d.person))
-        && let Some(message) = &d.message
-    {
-        let _ = write!(body, "<p class=\"error\">{}</p>", escape(message));
-    }
-    if !session.is_finished() {
-        let _ = write!(
-            body,
-            "<p>The questionnaire comes after the last round (round {} of {} is open).</p>",
-            session.round(),
-            session.rounds()
-        );
-        return body;
-    }
-    if !surveys.is_empty() {
-        body.push_str(
-            "<table><tr><th>person</th><th>fluency</th><th>trust</th><th>difficulty</th></tr>",
-        );
-        for s in surveys {
-            let _ = write!(
-                body,
-                "<tr><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td></tr>",
-                escape(&s.person),
-                s.scores.fluency,
-                s.scores.trust,
-                s.scores.difficulty
-            );
+    let top_message = draft
+        .filter(|d| !waiting.contains(&d.person))
+        .and_then(|d| d.message.as_deref());
+    html! {
+        h2 #survey { "Questionnaire" }
+        @if let Some(message) = top_message {
+            p.error { (message) }
         }
-        body.push_str(
-            "</table><p>Scores are the mean of each scale's items on the 1 to 7 scale, items 4 \
-             and 13 reversed; difficulty is higher when the work was harder.</p>",
-        );
+        @if !session.is_finished() {
+            p {
+                "The questionnaire comes after the last round (round " (session.round())
+                " of " (session.rounds()) " is open)."
+            }
+        } @else {
+            @if !surveys.is_empty() {
+                table {
+                    tr { th { "person" } th { "fluency" } th { "trust" } th { "difficulty" } }
+                    @for s in surveys {
+                        tr {
+                            td { (s.person) }
+                            td { (format!("{:.2}", s.scores.fluency)) }
+                            td { (format!("{:.2}", s.scores.trust)) }
+                            td { (format!("{:.2}", s.scores.difficulty)) }
+                        }
+                    }
+                }
+                p {
+                    "Scores are the mean of each scale's items on the 1 to 7 scale, items 4 and 13 \
+                     reversed; difficulty is higher when the work was harder."
+                }
+            }
+            @if people.is_empty() {
+                p { "This problem has no people to ask." }
+            } @else if waiting.is_empty() {
+                p { "Everyone has answered the questionnaire." }
+            }
+            @for (n, person) in waiting.iter().enumerate() {
+                (survey_form(state, stored.id, n, person, draft.filter(|d| d.person == *person)))
+            }
+        }
     }
-    if api::people(session).is_empty() {
-        body.push_str("<p>This problem has no people to ask.</p>");
-    } else if waiting.is_empty() {
-        body.push_str("<p>Everyone has answered the questionnaire.</p>");
-    }
-    for (n, person) in waiting.iter().enumerate() {
-        let draft = draft.filter(|d| d.person == *person);
-        body.push_str(&survey_form(state, stored.id, n, person, draft));
-    }
-    body
 }
 
 /// One person's questionnaire form: the eighteen statements, each a row of
 /// seven radio buttons, and what came back wrong beside its item.
-fn survey_form(state: &AppState, id: i64, n: usize, person: &str, draft: Option<&Draft>) -> String {
-    let mut form = format!(
-        "<fieldset id=\"survey-{n}\"><legend>Questionnaire of <strong>{who}</strong></legend>\
-         <form method=\"post\" action=\"/sessions/{id}/survey\">\
-         <input type=\"hidden\" name=\"person\" value=\"{who}\">",
-        who = escape(person),
-    );
-    if let Some(message) = draft.and_then(|d| d.message.as_deref()) {
-        let _ = write!(form, "<p class=\"error\">{}</p>", escape(message));
-    }
-    form.push_str("<table class=\"survey\"><tr><th>statement</th>");
-    for (i, label) in ANSWER_LABELS.iter().enumerate() {
-        let _ = write!(form, "<th>{}<small>{label}</small></th>", i + 1);
-    }
-    form.push_str("</tr>");
+fn survey_form(state: &AppState, id: i64, n: usize, person: &str, draft: Option<&Draft>) -> Markup {
     let (low, high) = ANSWER_RANGE;
-    for (i, item) in ITEMS.iter().enumerate() {
-        let chosen = draft.and_then(|d| d.values.get(i)).map(String::as_str);
-        let error = draft
-            .and_then(|d| d.errors.get(i))
-            .and_then(Option::as_deref)
-            .map(|e| format!("<span class=\"error\">{}</span>", escape(e)))
-            .unwrap_or_default();
-        let _ = write!(
-            form,
-            "<tr{row}><td class=\"item\" id=\"s{n}-q{k}\">{k}. {text}{error}</td>",
-            row = if error.is_empty() {
-                ""
-            } else {
-                " class=\"invalid\""
-            },
-            k = item.number,
-            text = escape(item.text),
-        );
-        for value in low..=high {
-            let checked = if chosen == Some(value.to_string().as_str()) {
-                " checked"
-            } else {
-                ""
-            };
-            let _ = write!(
-                form,
-                "<td><input type=\"radio\" id=\"s{n}-q{k}-{value}\" name=\"q{k}\" value=\"{value}\" \
-                 aria-label=\"item {k}: {value} {label}\" aria-describedby=\"s{n}-q{k}\"{checked}></td>",
-                k = item.number,
-                label = ANSWER_LABELS[usize::from(value - low)],
-            );
+    html! {
+        fieldset id={ "survey-" (n) } {
+            legend { "Questionnaire of " strong { (person) } }
+            form method="post" action={ "/sessions/" (id) "/survey" } {
+                input type="hidden" name="person" value=(person);
+                @if let Some(message) = draft.and_then(|d| d.message.as_deref()) {
+                    p.error { (message) }
+                }
+                table.survey {
+                    tr {
+                        th { "statement" }
+                        @for (i, label) in ANSWER_LABELS.iter().enumerate() {
+                            th { (i + 1) small { (label) } }
+                        }
+                    }
+                    @for (i, item) in ITEMS.iter().enumerate() {
+                        @let k = item.number;
+                        @let chosen = draft.and_then(|d| d.values.get(i)).map(String::as_str);
+                        @let error = draft.and_then(|d| d.errors.get(i)).and_then(Option::as_deref);
+                        tr class=[error.map(|_| "invalid")] {
+                            td.item id={ "s" (n) "-q" (k) } {
+                                (k) ". " (item.text)
+                                @if let Some(error) = error {
+                                    span.error { (error) }
+                                }
+                            }
+                            @for value in low..=high {
+                                td {
+                                    input type="radio" id={ "s" (n) "-q" (k) "-" (value) } name={ "q" (k) }
+                                        value=(value)
+                                        aria-label={ "item " (k) ": " (value) " " (ANSWER_LABELS[usize::from(value - low)]) }
+                                        aria-describedby={ "s" (n) "-q" (k) }
+                                        checked[chosen == Some(value.to_string().as_str())];
+                                }
+                            }
+                        }
+                    }
+                }
+                (token_field(state))
+                button type="submit" { "Save the answers of " (person) }
+            }
         }
-        form.push_str("</tr>");
     }
-    let _ = write!(
-        form,
-        "</table>{}<button type=\"submit\">Save the answers of {}</button></form></fieldset>",
-        token_field(state),
-        escape(person)
-    );
-    form
 }
 
 fn summary_html(
@@ -371,31 +360,37 @@ fn summary_html(
     session: &Session,
     surveys: &[SurveyView],
     draft: Option<&Draft>,
-) -> String {
+) -> Markup {
     let summary = SessionSummary::of(stored);
     let title = format!("{}: summary", title_of(stored));
-    let status = if summary.finished {
-        format!("finished ({} rounds)", summary.rounds)
-    } else {
-        format!(
-            "round {} of {} is open (<a href=\"/sessions/{}\">the round page</a>)",
-            summary.round, summary.rounds, stored.id
-        )
+    let id = stored.id;
+    let body = html! {
+        p {
+            a href="/" { "Sessions" }
+            " · "
+            a href={ "/sessions/" (id) } { "Round page" }
+        }
+        h1 { (title) }
+        p {
+            "Strategy " (summary.strategy) @if summary.drawn { " (drawn)" } "; "
+            @if summary.finished {
+                "finished (" (summary.rounds) " rounds)"
+            } @else {
+                "round " (summary.round) " of " (summary.rounds) " is open ("
+                a href={ "/sessions/" (id) } { "the round page" }
+                ")"
+            }
+            ". "
+            a href={ "/api/sessions/" (id) "/export.csv" } { "Export (study CSV)" }
+            " · "
+            a href={ "/api/sessions/" (id) "/survey.csv" } { "Questionnaires (CSV)" }
+        }
+        h2 #makespan { "Makespan by round" }
+        div.wide { (chart(makespan_svg(session))) }
+        (curves_html(session))
+        (survey_html(state, stored, session, surveys, draft))
     };
-    let mut body = format!(
-        "<p><a href=\"/\">Sessions</a> · <a href=\"/sessions/{id}\">Round page</a></p>\
-         <h1>{}</h1><p>Strategy {}{}; {status}. <a href=\"/api/sessions/{id}/export.csv\">Export (study CSV)</a> · \
-         <a href=\"/api/sessions/{id}/survey.csv\">Questionnaires (CSV)</a></p>\
-         <h2 id=\"makespan\">Makespan by round</h2><div class=\"wide\">{}</div>",
-        escape(&title),
-        escape(&summary.strategy),
-        if summary.drawn { " (drawn)" } else { "" },
-        makespan_svg(session),
-        id = stored.id,
-    );
-    body.push_str(&curves_html(session));
-    body.push_str(&survey_html(state, stored, session, surveys, draft));
-    styled_page(&title, SUMMARY_STYLE, &body)
+    styled_page(&title, SUMMARY_STYLE, body)
 }
 
 /// `GET /sessions/{id}/summary`.
@@ -416,7 +411,7 @@ pub async fn summary_page(
     .await;
     match loaded {
         Ok((stored, session, surveys)) => {
-            Html(summary_html(&state, &stored, &session, &surveys, None)).into_response()
+            summary_html(&state, &stored, &session, &surveys, None).into_response()
         }
         Err(e) => error_page(e),
     }
@@ -517,13 +512,7 @@ pub async fn survey_form_post(
         Ok(None) => Redirect::to(&format!("/sessions/{id}/summary#survey")).into_response(),
         Ok(Some((status, stored, session, surveys, draft))) => (
             status,
-            Html(summary_html(
-                &state,
-                &stored,
-                &session,
-                &surveys,
-                Some(&draft),
-            )),
+            summary_html(&state, &stored, &session, &surveys, Some(&draft)),
         )
             .into_response(),
         Err(e) => error_page(e),
