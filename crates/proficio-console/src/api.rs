@@ -16,12 +16,13 @@ use serde::{Deserialize, Serialize};
 use proficio::survey::{Answers, Scores, SurveyRow, score, write_survey_csv};
 
 use crate::store::{NewSession, StoredSession, StoredSurvey, SurveyAdded, Update};
-use crate::{ApiError, AppState, Config, authorize, blocking};
+use crate::{ApiError, AppState, authorize, blocking};
 
 /// The API's routes.
 pub fn routes() -> Router<AppState> {
     Router::new()
         .route("/api/openapi.json", get(openapi))
+        .route("/api/health", get(health))
         .route("/api/sessions", get(list_sessions).post(create_session))
         .route("/api/sessions/{id}", get(get_session))
         .route("/api/sessions/{id}/rounds/{n}/times", post(record_times))
@@ -41,6 +42,12 @@ pub const OPENAPI: &str = include_str!("openapi.json");
 
 async fn openapi() -> Response {
     ([(header::CONTENT_TYPE, "application/json")], OPENAPI).into_response()
+}
+
+/// `GET /api/health`: the console answers (open to all, for a service
+/// manager's or a load balancer's checks).
+async fn health() -> Response {
+    axum::Json(serde_json::json!({ "status": "ok" })).into_response()
 }
 
 /// The body of `POST /api/sessions`.
@@ -486,18 +493,6 @@ async fn export_all(State(state): State<AppState>) -> Result<Response, ApiError>
     })
     .await?;
     Ok(csv(text, "sessions.csv"))
-}
-
-/// Whether `config` lets a page's form write with the `token` it carried.
-pub fn form_authorized(config: &Config, token: Option<&str>) -> Result<(), ApiError> {
-    if crate::token_matches(config, token.filter(|t| !t.is_empty())) {
-        Ok(())
-    } else {
-        Err(ApiError::new(
-            StatusCode::UNAUTHORIZED,
-            "this console needs its token for every write",
-        ))
-    }
 }
 
 /// The body of `POST /api/sessions/{id}/survey`: one person's answers.

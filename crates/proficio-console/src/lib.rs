@@ -10,6 +10,7 @@
 //! changes nothing.
 
 pub mod api;
+pub mod auth;
 pub mod pages;
 pub mod serve;
 pub mod store;
@@ -38,8 +39,8 @@ pub use proficio::online::{MAX_GENERATIONS, MAX_ROUNDS};
 /// How the console runs.
 #[derive(Clone, Debug)]
 pub struct Config {
-    /// With a token, every write needs `Authorization: Bearer TOKEN` (the
-    /// pages' forms carry it in a `token` field).
+    /// With a token, every API request needs `Authorization: Bearer TOKEN`
+    /// and every page a sign-in with it ([`auth`]).
     pub token: Option<String>,
     /// Each round's search stops after this many seconds at the latest (it is
     /// written into every new session's settings).
@@ -62,16 +63,25 @@ pub struct AppState {
     pub store: Arc<dyn Store>,
     /// The settings.
     pub config: Arc<Config>,
+    /// The key of the sign-in cookies and the forms' CSRF values, drawn when
+    /// the app is built.
+    pub keys: Arc<auth::Keys>,
 }
 
-/// The whole application: API, pages, body limit.
+/// The whole application: API, pages, sign-in, the token's guard, body limit.
 pub fn app(store: Arc<dyn Store>, config: Config) -> Router {
     let state = AppState {
         store,
         config: Arc::new(config),
+        keys: Arc::new(auth::Keys::random()),
     };
     api::routes()
         .merge(pages::routes())
+        .merge(auth::routes())
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            auth::guard,
+        ))
         .layer(DefaultBodyLimit::max(MAX_BODY))
         .with_state(state)
 }
@@ -163,13 +173,19 @@ pub fn token_matches(config: &Config, given: Option<&str>) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
-/// Checks the `Authorization: Bearer TOKEN` of a write (401 otherwise).
-pub fn authorize(config: &Config, headers: &HeaderMap) -> Result<(), ApiError> {
+/// Whether `headers` carry `Authorization: Bearer TOKEN` with the configured
+/// token (always, without one).
+pub fn bearer_matches(config: &Config, headers: &HeaderMap) -> bool {
     let given = headers
         .get(axum::http::header::AUTHORIZATION)
         .and_then(|v| v.to_str().ok())
         .and_then(|v| v.strip_prefix("Bearer "));
-    if token_matches(config, given) {
+    token_matches(config, given)
+}
+
+/// Checks the `Authorization: Bearer TOKEN` of a write (401 otherwise).
+pub fn authorize(config: &Config, headers: &HeaderMap) -> Result<(), ApiError> {
+    if bearer_matches(config, headers) {
         Ok(())
     } else {
         Err(ApiError::new(

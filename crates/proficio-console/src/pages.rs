@@ -27,7 +27,8 @@ use proficio::online::{Session, Strategy};
 use proficio::{InputError, Plan};
 use proficio_lab::chart::{Bar, Gantt, Lane};
 
-use crate::api::{self, CreateRequest, SessionSummary, form_authorized, session_id};
+use crate::api::{self, CreateRequest, SessionSummary, session_id};
+use crate::auth::{Signed, check_form};
 use crate::store::StoredSession;
 use crate::{ApiError, AppState, blocking};
 
@@ -59,9 +60,10 @@ const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:1.5rem;max-wid
 table{border-collapse:collapse}td,th{padding:.3rem .6rem;border-bottom:1px solid #ccc;text-align:left}\
 label{display:block;margin:.5rem 0}input,select,button{font-size:1.1rem;padding:.3rem}\
 .error{color:#b00020;margin-left:.5rem}.times label{white-space:nowrap}.announcement{font-size:1.3rem;font-style:italic}\
-svg{max-width:100%;height:auto}";
+svg{max-width:100%;height:auto}.signout{float:right}";
 
-fn page(title: &str, body: Markup) -> Markup {
+/// A page of the console: its title and body, with the shared style sheet.
+pub(crate) fn page(title: &str, body: Markup) -> Markup {
     styled_page(title, "", body)
 }
 
@@ -87,14 +89,6 @@ fn chart(svg: String) -> PreEscaped<String> {
     PreEscaped(svg)
 }
 
-fn token_field(state: &AppState) -> Markup {
-    html! {
-        @if state.config.token.is_some() {
-            label { "Token " input type="password" name="token" autocomplete="current-password"; }
-        }
-    }
-}
-
 fn error_page(error: ApiError) -> Response {
     let body = html! {
         h1 { "Error" }
@@ -104,8 +98,19 @@ fn error_page(error: ApiError) -> Response {
     (error.status, page("Error", body)).into_response()
 }
 
-fn index_html(state: &AppState, sessions: &[StoredSession], message: Option<&str>) -> Markup {
+fn index_html(
+    state: &AppState,
+    signed: &Signed,
+    sessions: &[StoredSession],
+    message: Option<&str>,
+) -> Markup {
     let body = html! {
+        @if state.config.token.is_some() {
+            form.signout method="post" action="/logout" {
+                (signed.field())
+                button type="submit" { "Sign out" }
+            }
+        }
         h1 { "proficio sessions" }
         @if sessions.is_empty() {
             p { "No sessions yet." }
@@ -163,7 +168,7 @@ fn index_html(state: &AppState, sessions: &[StoredSession], message: Option<&str
                 "Rounds "
                 input type="number" name="rounds" value="5" min="1" max=(crate::MAX_ROUNDS);
             }
-            (token_field(state))
+            (signed.field())
             button type="submit" { "Create" }
         }
     };
@@ -201,19 +206,23 @@ fn people_names(field: &str) -> Vec<String> {
     }
 }
 
-async fn index(State(state): State<AppState>) -> Response {
+async fn index(State(state): State<AppState>, signed: Signed) -> Response {
     let listed = {
         let state = state.clone();
         blocking(move || Ok(state.store.list()?)).await
     };
     match listed {
-        Ok(sessions) => index_html(&state, &sessions, None).into_response(),
+        Ok(sessions) => index_html(&state, &signed, &sessions, None).into_response(),
         Err(e) => error_page(e),
     }
 }
 
-async fn create_form(State(state): State<AppState>, multipart: Multipart) -> Response {
-    match create_from_form(&state, multipart).await {
+async fn create_form(
+    State(state): State<AppState>,
+    signed: Signed,
+    multipart: Multipart,
+) -> Response {
+    match create_from_form(&state, &signed, multipart).await {
         Ok(id) => Redirect::to(&format!("/sessions/{id}")).into_response(),
         Err(error) if error.status.is_client_error() => {
             let state2 = state.clone();
@@ -222,7 +231,7 @@ async fn create_form(State(state): State<AppState>, multipart: Multipart) -> Res
                 .unwrap_or_default();
             (
                 error.status,
-                index_html(&state, &sessions, Some(&error.message)),
+                index_html(&state, &signed, &sessions, Some(&error.message)),
             )
                 .into_response()
         }
@@ -230,11 +239,15 @@ async fn create_form(State(state): State<AppState>, multipart: Multipart) -> Res
     }
 }
 
-async fn create_from_form(state: &AppState, mut multipart: Multipart) -> Result<i64, ApiError> {
+async fn create_from_form(
+    state: &AppState,
+    signed: &Signed,
+    mut multipart: Multipart,
+) -> Result<i64, ApiError> {
     let bad =
         |e: axum::extract::multipart::MultipartError| ApiError::new(e.status(), e.body_text());
     let mut people = String::new();
-    let (mut name, mut source, mut strategy, mut rounds, mut token) = (
+    let (mut name, mut source, mut strategy, mut rounds, mut csrf) = (
         String::new(),
         String::from("lego"),
         String::new(),
@@ -250,13 +263,13 @@ async fn create_from_form(state: &AppState, mut multipart: Multipart) -> Result<
             "source" => source = value,
             "strategy" => strategy = value,
             "rounds" => rounds = value,
-            "token" => token = Some(value),
+            "csrf" => csrf = Some(value),
             "problem" => upload = value,
             "people" => people = value,
             _ => {}
         }
     }
-    form_authorized(&state.config, token.as_deref())?;
+    check_form(state, signed, csrf.as_deref())?;
     let text = match source.as_str() {
         "upload" if upload.trim().is_empty() => {
             return Err(ApiError::new(
@@ -356,7 +369,7 @@ pub fn gantt_svg(session: &Session) -> String {
 }
 
 fn session_html(
-    state: &AppState,
+    signed: &Signed,
     stored: &StoredSession,
     session: &Session,
     values: &[String],
@@ -396,7 +409,7 @@ fn session_html(
                 (moved_paragraph(&open.explored_moves()))
                 p { "Expected makespan " (format!("{:.0}", open.expected.makespan)) " s." }
                 (chart(gantt_svg(session)))
-                (times_form(state, id, open.round, session, values, field_errors))
+                (times_form(signed, id, open.round, session, values, field_errors))
             }
             None => {
                 h2 { "The session is finished." }
@@ -438,7 +451,7 @@ fn session_html(
 /// order, each with what came back wrong beside it, and a line at the top
 /// when something did.
 fn times_form(
-    state: &AppState,
+    signed: &Signed,
     id: i64,
     round: u32,
     session: &Session,
@@ -479,7 +492,7 @@ fn times_form(
                     }
                 }
             }
-            (token_field(state))
+            (signed.field())
             button type="submit" { "Record round " (round) }
         }
     }
@@ -509,6 +522,7 @@ fn load_by_path(path: Result<Path<String>, PathRejection>) -> Result<i64, ApiErr
 
 async fn session_page(
     State(state): State<AppState>,
+    signed: Signed,
     path: Result<Path<String>, PathRejection>,
 ) -> Response {
     let id = match load_by_path(path) {
@@ -519,7 +533,7 @@ async fn session_page(
     let loaded = blocking(move || api::fetch(&state2, id)).await;
     match loaded {
         Ok((stored, session)) => {
-            session_html(&state, &stored, &session, &[], &[], None).into_response()
+            session_html(&signed, &stored, &session, &[], &[], None).into_response()
         }
         Err(e) => error_page(e),
     }
@@ -534,6 +548,7 @@ fn entry_of(error: &InputError) -> Option<usize> {
 
 async fn record_form(
     State(state): State<AppState>,
+    signed: Signed,
     path: Result<Path<(String, String)>, PathRejection>,
     Form(fields): Form<Vec<(String, String)>>,
 ) -> Response {
@@ -543,11 +558,11 @@ async fn record_form(
     let (Ok(id), Ok(round)) = (session_id(&id), round.parse::<u32>()) else {
         return error_page(ApiError::new(StatusCode::NOT_FOUND, "no such page"));
     };
-    let token = fields
+    let csrf = fields
         .iter()
-        .find(|(k, _)| k == "token")
-        .map(|(_, v)| v.clone());
-    if let Err(e) = form_authorized(&state.config, token.as_deref()) {
+        .find(|(k, _)| k == "csrf")
+        .map(|(_, v)| v.as_str());
+    if let Err(e) = check_form(&state, &signed, csrf) {
         return error_page(e);
     }
     let state2 = state.clone();
@@ -635,7 +650,7 @@ async fn record_form(
         Ok(Err((stored, session, values, errors, message, status))) => (
             status,
             session_html(
-                &state,
+                &signed,
                 &stored,
                 &session,
                 &values,

@@ -512,8 +512,14 @@ async fn with_a_token_every_write_needs_it(db: Db) {
         .await
         .unwrap();
     assert_eq!(wrong.status(), StatusCode::UNAUTHORIZED);
-    let (_, list) = server.get("/api/sessions").await;
-    assert_eq!(list, json!([]));
+    let listed = server
+        .client
+        .get(server.url("/api/sessions"))
+        .bearer_auth("s3cret")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(listed.json::<Value>().await.unwrap(), json!([]));
     let created = send(Some("s3cret"), "/api/sessions".into(), body)
         .await
         .unwrap();
@@ -523,15 +529,38 @@ async fn with_a_token_every_write_needs_it(db: Db) {
     let refused = send(None, path.clone(), good_times(&view)).await.unwrap();
     assert_eq!(refused.status(), StatusCode::UNAUTHORIZED);
     assert!(refused.text().await.unwrap().contains("Bearer"));
-    let (_, still) = server.get(&format!("/api/sessions/{}", id_of(&view))).await;
-    assert_eq!(still["round"], 1);
+    let still = server
+        .client
+        .get(server.url(&format!("/api/sessions/{}", id_of(&view))))
+        .bearer_auth("s3cret")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(still.json::<Value>().await.unwrap()["round"], 1);
     let done = send(Some("s3cret"), path, good_times(&view)).await.unwrap();
     assert_eq!(done.status(), StatusCode::OK);
-    // Reads need no token; the pages' forms need it as a field.
-    let page = server.client.get(server.url("/")).send().await.unwrap();
-    assert_eq!(page.status(), StatusCode::OK);
-    assert!(page.text().await.unwrap().contains("name=\"token\""));
+    // Reads need the token too, and a page a sign-in (`tests/pages.rs`).
+    let read = server
+        .client
+        .get(server.url("/api/sessions"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(read.status(), StatusCode::UNAUTHORIZED);
+    let page = no_redirect_client()
+        .get(server.url("/"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(page.status(), StatusCode::SEE_OTHER);
     server.stop().await;
+}
+
+fn no_redirect_client() -> reqwest::Client {
+    reqwest::Client::builder()
+        .redirect(reqwest::redirect::Policy::none())
+        .build()
+        .unwrap()
 }
 
 async fn pages_escape_a_hostile_name_and_record_a_round_from_the_form(db: Db) {
@@ -661,8 +690,14 @@ async fn the_create_form_takes_the_bundled_cell_or_an_upload(db: Db) {
             .unwrap()
             .contains("class=\"error\">problem:")
     );
-    let (_, list) = server.get("/api/sessions").await;
-    assert_eq!(list, json!([]));
+    let listed = server
+        .client
+        .get(server.url("/api/sessions"))
+        .bearer_auth("s3cret")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(listed.json::<Value>().await.unwrap(), json!([]));
     // The form's sessions use the default generations: the time limit keeps it short.
     let made = no_redirect
         .post(server.url("/sessions"))

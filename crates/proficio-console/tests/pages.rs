@@ -346,16 +346,94 @@ async fn the_questionnaire_form_stores_and_a_bad_one_says_why_beside_the_item() 
     server.stop().await;
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn with_a_token_the_questionnaire_form_needs_it() {
-    let dir = tempfile::tempdir().unwrap();
+/// The value of `name` in a response's `Set-Cookie`, and the whole header.
+fn set_cookie(response: &reqwest::Response, name: &str) -> Option<(String, String)> {
+    response
+        .headers()
+        .get_all("set-cookie")
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .find_map(|header| {
+            let value = header.strip_prefix(&format!("{name}="))?;
+            let value = value.split(';').next().unwrap_or_default();
+            Some((value.to_string(), header.to_string()))
+        })
+}
+
+/// The forms' `csrf` value on a page (the first; every form has the same).
+fn csrf_of(html: &str) -> String {
+    let rest = html
+        .split("name=\"csrf\" value=\"")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no csrf field in {html}"));
+    rest[..rest.find('"').unwrap()].to_string()
+}
+
+impl Server {
+    /// Signs in with `token` through the sign-in form: the cookie's value.
+    async fn sign_in(&self, token: &str) -> String {
+        let response = self
+            .client
+            .post(self.url("/login"))
+            .form(&[("token", token), ("next", "/")])
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(response.status(), StatusCode::SEE_OTHER);
+        set_cookie(&response, "proficio_session")
+            .expect("a sign-in cookie")
+            .0
+    }
+
+    /// A request with the sign-in cookie `cookie`.
+    fn with_cookie(
+        &self,
+        request: reqwest::RequestBuilder,
+        cookie: &str,
+    ) -> reqwest::RequestBuilder {
+        request.header("cookie", format!("proficio_session={cookie}"))
+    }
+
+    /// A page's status, where it leads and its text, with or without a cookie.
+    async fn page(&self, path: &str, cookie: Option<&str>) -> (StatusCode, String, String) {
+        let mut request = self.client.get(self.url(path));
+        if let Some(cookie) = cookie {
+            request = self.with_cookie(request, cookie);
+        }
+        let response = request.send().await.unwrap();
+        let status = response.status();
+        let location = response
+            .headers()
+            .get("location")
+            .map(|l| l.to_str().unwrap().to_string())
+            .unwrap_or_default();
+        (status, location, response.text().await.unwrap())
+    }
+
+    /// A form post with the sign-in cookie.
+    async fn signed_form(
+        &self,
+        path: &str,
+        cookie: &str,
+        fields: &[(String, String)],
+    ) -> (StatusCode, String) {
+        let request = self.with_cookie(self.client.post(self.url(path)), cookie);
+        let response = request.form(fields).send().await.unwrap();
+        let status = response.status();
+        (status, response.text().await.unwrap())
+    }
+}
+
+/// A console with a token and one finished one-round session, created and
+/// recorded through the API with the token.
+async fn guarded_server(dir: &Path) -> Server {
     let config = Config {
         token: Some("s3cret".into()),
         ..Config::default()
     };
-    let server = Server::start(&dir.path().join("c.db"), config).await;
+    let server = Server::start(&dir.join("c.db"), config).await;
     let body = json!({"problem": lego(), "strategy": "exploit", "rounds": 1,
-                      "generations": 3, "seed": 1});
+                      "generations": 3, "seed": 1, "name": "guarded"});
     let response = server
         .client
         .post(server.url("/api/sessions"))
@@ -375,15 +453,256 @@ async fn with_a_token_the_questionnaire_form_needs_it() {
         .await
         .unwrap();
     assert_eq!(response.status(), StatusCode::OK);
-    let html = server.html("/sessions/1/summary").await;
-    assert_eq!(html.matches("name=\"token\"").count(), 2, "one per form");
-    let mut fields = survey_fields("alex", &[Some("4"); 18]);
-    let (status, _, _) = server.form("/sessions/1/survey", &fields).await;
-    assert_eq!(status, StatusCode::UNAUTHORIZED);
-    assert_eq!(server.get("/api/sessions/1/survey").await, json!([]));
-    fields.push(("token".into(), "s3cret".into()));
-    let (status, _, _) = server.form("/sessions/1/survey", &fields).await;
+    server
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_a_token_every_api_read_needs_it_too_but_the_description_and_health() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = guarded_server(dir.path()).await;
+    // Every read of the study's data: the sessions, the exports, the answers.
+    for path in [
+        "/api/sessions",
+        "/api/sessions/1",
+        "/api/sessions/1/export.csv",
+        "/api/export.csv",
+        "/api/sessions/1/survey",
+        "/api/sessions/1/survey.csv",
+        "/api/survey.csv",
+        "/api/no-such-route",
+    ] {
+        for token in [None, Some("guess"), Some("s3cre")] {
+            let mut request = server.client.get(server.url(path));
+            if let Some(token) = token {
+                request = request.bearer_auth(token);
+            }
+            let response = request.send().await.unwrap();
+            assert_eq!(
+                response.status(),
+                StatusCode::UNAUTHORIZED,
+                "{path} {token:?}"
+            );
+            assert_eq!(response.headers()["www-authenticate"], "Bearer");
+            let body: Value = response.json().await.unwrap();
+            assert!(body["error"].as_str().unwrap().contains("Bearer"), "{body}");
+        }
+        let response = server
+            .client
+            .get(server.url(path))
+            .bearer_auth("s3cret")
+            .send()
+            .await
+            .unwrap();
+        let expected = if path == "/api/no-such-route" {
+            StatusCode::NOT_FOUND
+        } else {
+            StatusCode::OK
+        };
+        assert_eq!(response.status(), expected, "{path} with the token");
+    }
+    // Open to all: the API's description and the health route.
+    let description = server
+        .client
+        .get(server.url("/api/openapi.json"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(description.status(), StatusCode::OK);
+    assert_eq!(server.get("/api/health").await, json!({"status": "ok"}));
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn with_a_token_pages_need_a_sign_in_and_their_forms_a_csrf_value() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = guarded_server(dir.path()).await;
+
+    // Without a sign-in every page leads to the sign-in form, which says
+    // where it will go back to.
+    for path in ["/", "/sessions/1", "/sessions/1/summary"] {
+        let (status, location, _) = server.page(path, None).await;
+        assert_eq!(status, StatusCode::SEE_OTHER, "{path}");
+        assert_eq!(location, format!("/login?next={path}"));
+    }
+    let (status, _, html) = server.page("/login?next=/sessions/1", None).await;
+    assert_eq!(status, StatusCode::OK);
+    assert!(
+        html.contains("<form method=\"post\" action=\"/login\">"),
+        "{html}"
+    );
+    assert!(html.contains("name=\"next\" value=\"/sessions/1\""));
+    assert!(html.contains("type=\"password\" name=\"token\""));
+    // Another site's address is not followed.
+    let (_, _, html) = server.page("/login?next=//evil.example/", None).await;
+    assert!(html.contains("name=\"next\" value=\"/\""), "{html}");
+
+    // A wrong token: the form again, no cookie.
+    let response = server
+        .client
+        .post(server.url("/login"))
+        .form(&[("token", "guess"), ("next", "/")])
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::UNAUTHORIZED);
+    assert!(set_cookie(&response, "proficio_session").is_none());
+    assert!(
+        response
+            .text()
+            .await
+            .unwrap()
+            .contains("not this console's token")
+    );
+
+    // The right one: a cookie that is not the token, HttpOnly, SameSite=Strict, Path=/.
+    let response = server
+        .client
+        .post(server.url("/login"))
+        .form(&[("token", "s3cret"), ("next", "/sessions/1/summary")])
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::SEE_OTHER);
+    assert_eq!(response.headers()["location"], "/sessions/1/summary");
+    let (cookie, header) = set_cookie(&response, "proficio_session").expect("a cookie");
+    assert!(!cookie.contains("s3cret") && cookie.len() >= 64, "{header}");
+    for attribute in ["HttpOnly", "SameSite=Strict", "Path=/"] {
+        assert!(header.contains(attribute), "{header} lacks {attribute}");
+    }
+
+    // Signed in: the pages, and the pages' links to the exports.
+    for path in ["/", "/sessions/1", "/sessions/1/summary"] {
+        let (status, _, html) = server.page(path, Some(&cookie)).await;
+        assert_eq!(status, StatusCode::OK, "{path}");
+        assert!(
+            !html.contains("name=\"token\""),
+            "{path} asks for the token"
+        );
+    }
+    let (status, _, csv) = server
+        .page("/api/sessions/1/export.csv", Some(&cookie))
+        .await;
+    assert_eq!(status, StatusCode::OK);
+    assert!(csv.starts_with("session,"), "{csv}");
+    // A cookie this console did not issue counts for nothing.
+    let forged = format!("{}0", &cookie[..cookie.len() - 1]);
+    let forged = if forged == cookie {
+        format!("{}1", &cookie[..cookie.len() - 1])
+    } else {
+        forged
+    };
+    let (status, _, _) = server.page("/", Some(&forged)).await;
     assert_eq!(status, StatusCode::SEE_OTHER);
+    // A write through the API needs the header even when signed in.
+    let response = server
+        .with_cookie(
+            server.client.post(server.url("/api/sessions/1/survey")),
+            &cookie,
+        )
+        .json(&json!({"person": "alex", "answers": vec![4; 18]}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::UNAUTHORIZED);
+
+    // Every form carries the csrf value, the same in each.
+    let (_, _, html) = server.page("/sessions/1/summary", Some(&cookie)).await;
+    let csrf = csrf_of(&html);
+    assert_eq!(
+        html.matches(&format!("name=\"csrf\" value=\"{csrf}\""))
+            .count(),
+        2,
+        "one per form"
+    );
+    let (_, _, list) = server.page("/", Some(&cookie)).await;
+    assert_eq!(csrf_of(&list), csrf);
+    // Without it, or with another's, a form is refused and stores nothing.
+    let mut fields = survey_fields("alex", &[Some("4"); 18]);
+    let (status, _) = server
+        .signed_form("/sessions/1/survey", &cookie, &fields)
+        .await;
+    assert_eq!(status, StatusCode::FORBIDDEN);
+    let other = server.sign_in("s3cret").await;
+    let (_, _, html) = server.page("/sessions/1/summary", Some(&other)).await;
+    let others = csrf_of(&html);
+    assert_ne!(others, csrf, "each sign-in has its own value");
+    fields.push(("csrf".into(), others));
+    let (status, _) = server
+        .signed_form("/sessions/1/survey", &cookie, &fields)
+        .await;
+    assert_eq!(status, StatusCode::FORBIDDEN);
+    // A form sent with no sign-in at all leads to the sign-in form.
+    let (status, location, _) = server.form("/sessions/1/survey", &fields).await;
+    assert_eq!(status, StatusCode::SEE_OTHER);
+    assert_eq!(location, "/login?next=/");
+    let answers = server
+        .client
+        .get(server.url("/api/sessions/1/survey"))
+        .bearer_auth("s3cret")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(answers.json::<Value>().await.unwrap(), json!([]));
+    // With its own value it is stored.
+    fields.pop();
+    fields.push(("csrf".into(), csrf.clone()));
+    let (status, _) = server
+        .signed_form("/sessions/1/survey", &cookie, &fields)
+        .await;
+    assert_eq!(status, StatusCode::SEE_OTHER);
+    let answers = server
+        .client
+        .get(server.url("/api/sessions/1/survey"))
+        .bearer_auth("s3cret")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(answers.json::<Value>().await.unwrap()[0]["person"], "alex");
+
+    // The create form (multipart) checks it too.
+    let create = |csrf: Option<&str>| {
+        let mut form = reqwest::multipart::Form::new()
+            .text("source", "lego")
+            .text("strategy", "exploit")
+            .text("rounds", "1");
+        if let Some(csrf) = csrf {
+            form = form.text("csrf", csrf.to_string());
+        }
+        server
+            .with_cookie(server.client.post(server.url("/sessions")), &cookie)
+            .multipart(form)
+    };
+    let refused = create(None).send().await.unwrap();
+    assert_eq!(refused.status(), StatusCode::FORBIDDEN);
+    let created = create(Some(&csrf)).send().await.unwrap();
+    assert_eq!(created.status(), StatusCode::SEE_OTHER);
+    assert_eq!(created.headers()["location"], "/sessions/2");
+
+    // Signing out ends the cookie in the browser.
+    let (status, _) = server
+        .signed_form("/logout", &cookie, &[("csrf".into(), csrf.clone())])
+        .await;
+    assert_eq!(status, StatusCode::SEE_OTHER);
+    let response = server
+        .with_cookie(server.client.post(server.url("/logout")), &cookie)
+        .form(&[("csrf", csrf.as_str())])
+        .send()
+        .await
+        .unwrap();
+    let (value, header) = set_cookie(&response, "proficio_session").expect("a cleared cookie");
+    assert!(value.is_empty() && header.contains("Max-Age=0"), "{header}");
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn without_a_token_pages_and_reads_are_open_and_sign_in_leads_home() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+    let html = server.html("/").await;
+    assert!(!html.contains("name=\"csrf\"") && !html.contains("Sign out"));
+    assert_eq!(server.get("/api/sessions").await, json!([]));
+    let (status, location, _) = server.page("/login", None).await;
+    assert_eq!((status, location.as_str()), (StatusCode::SEE_OTHER, "/"));
     server.stop().await;
 }
 

@@ -19,8 +19,9 @@ use proficio::survey::{ANSWER_RANGE, ITEM_COUNT, ITEMS};
 
 use proficio_lab::chart::{BLUE, Chart, Mark, ORANGE};
 
-use super::{chart, error_page, load_by_path, styled_page, token_field};
-use crate::api::{self, SessionSummary, SurveyRequest, SurveyView, form_authorized, session_id};
+use super::{chart, error_page, load_by_path, styled_page};
+use crate::api::{self, SessionSummary, SurveyRequest, SurveyView, session_id};
+use crate::auth::{Signed, check_form};
 use crate::store::StoredSession;
 use crate::{ApiError, AppState, blocking};
 
@@ -244,7 +245,7 @@ fn curves_html(session: &Session) -> Markup {
 
 /// The scale scores of those who answered, and a form for each who has not.
 fn survey_html(
-    state: &AppState,
+    signed: &Signed,
     stored: &StoredSession,
     session: &Session,
     surveys: &[SurveyView],
@@ -299,7 +300,7 @@ fn survey_html(
                 p { "Everyone has answered the questionnaire." }
             }
             @for (n, person) in waiting.iter().enumerate() {
-                (survey_form(state, stored.id, n, person, draft.filter(|d| d.person == *person)))
+                (survey_form(signed, stored.id, n, person, draft.filter(|d| d.person == *person)))
             }
         }
     }
@@ -307,7 +308,7 @@ fn survey_html(
 
 /// One person's questionnaire form: the eighteen statements, each a row of
 /// seven radio buttons, and what came back wrong beside its item.
-fn survey_form(state: &AppState, id: i64, n: usize, person: &str, draft: Option<&Draft>) -> Markup {
+fn survey_form(signed: &Signed, id: i64, n: usize, person: &str, draft: Option<&Draft>) -> Markup {
     let (low, high) = ANSWER_RANGE;
     html! {
         fieldset id={ "survey-" (n) } {
@@ -347,7 +348,7 @@ fn survey_form(state: &AppState, id: i64, n: usize, person: &str, draft: Option<
                         }
                     }
                 }
-                (token_field(state))
+                (signed.field())
                 button type="submit" { "Save the answers of " (person) }
             }
         }
@@ -355,7 +356,7 @@ fn survey_form(state: &AppState, id: i64, n: usize, person: &str, draft: Option<
 }
 
 fn summary_html(
-    state: &AppState,
+    signed: &Signed,
     stored: &StoredSession,
     session: &Session,
     surveys: &[SurveyView],
@@ -388,7 +389,7 @@ fn summary_html(
         h2 #makespan { "Makespan by round" }
         div.wide { (chart(makespan_svg(session))) }
         (curves_html(session))
-        (survey_html(state, stored, session, surveys, draft))
+        (survey_html(signed, stored, session, surveys, draft))
     };
     styled_page(&title, SUMMARY_STYLE, body)
 }
@@ -396,6 +397,7 @@ fn summary_html(
 /// `GET /sessions/{id}/summary`.
 pub async fn summary_page(
     State(state): State<AppState>,
+    signed: Signed,
     path: Result<Path<String>, PathRejection>,
 ) -> Response {
     let id = match load_by_path(path) {
@@ -411,7 +413,7 @@ pub async fn summary_page(
     .await;
     match loaded {
         Ok((stored, session, surveys)) => {
-            summary_html(&state, &stored, &session, &surveys, None).into_response()
+            summary_html(&signed, &stored, &session, &surveys, None).into_response()
         }
         Err(e) => error_page(e),
     }
@@ -450,6 +452,7 @@ fn read_answers(fields: &[(String, String)]) -> (Vec<String>, Vec<Option<String>
 /// summary comes back with the message beside the item, and nothing is stored.
 pub async fn survey_form_post(
     State(state): State<AppState>,
+    signed: Signed,
     path: Result<Path<String>, PathRejection>,
     Form(fields): Form<Vec<(String, String)>>,
 ) -> Response {
@@ -466,7 +469,7 @@ pub async fn survey_form_post(
             .find(|(k, _)| k == name)
             .map(|(_, v)| v.clone())
     };
-    if let Err(e) = form_authorized(&state.config, field("token").as_deref()) {
+    if let Err(e) = check_form(&state, &signed, field("csrf").as_deref()) {
         return error_page(e);
     }
     let person = field("person").unwrap_or_default();
@@ -512,7 +515,7 @@ pub async fn survey_form_post(
         Ok(None) => Redirect::to(&format!("/sessions/{id}/summary#survey")).into_response(),
         Ok(Some((status, stored, session, surveys, draft))) => (
             status,
-            summary_html(&state, &stored, &session, &surveys, Some(&draft)),
+            summary_html(&signed, &stored, &session, &surveys, Some(&draft)),
         )
             .into_response(),
         Err(e) => error_page(e),
