@@ -38,31 +38,52 @@ pub fn routes() -> Router<AppState> {
 }
 
 /// The OpenAPI description of this API.
-pub const OPENAPI: &str = include_str!("openapi.json");
-
-async fn openapi() -> Response {
-    ([(header::CONTENT_TYPE, "application/json")], OPENAPI).into_response()
+#[utoipa::path(get, path = "/api/openapi.json", security(()),
+    responses((status = 200, description = "This document (OpenAPI 3.1)", content_type = "application/json", body = Object)))]
+pub(crate) async fn openapi() -> Response {
+    (
+        [(header::CONTENT_TYPE, "application/json")],
+        crate::openapi::json(),
+    )
+        .into_response()
 }
 
 /// `GET /api/health`: the console answers (open to all, for a service
 /// manager's or a load balancer's checks).
-async fn health() -> Response {
-    axum::Json(serde_json::json!({ "status": "ok" })).into_response()
+#[utoipa::path(get, path = "/api/health", security(()),
+    responses((status = 200, description = "The console is serving", body = Health)))]
+pub(crate) async fn health() -> Response {
+    axum::Json(Health {
+        status: "ok".into(),
+    })
+    .into_response()
+}
+
+/// What `GET /api/health` answers.
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct Health {
+    /// Always `ok`.
+    #[schema(example = "ok")]
+    pub status: String,
 }
 
 /// The body of `POST /api/sessions`.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CreateRequest {
     /// The round template (a FORMAT.md problem).
+    #[schema(value_type = Object)]
     pub problem: serde_json::Value,
     /// A strategy's name, or `random`.
+    #[schema(value_type = crate::openapi::StrategyChoice)]
     pub strategy: String,
     /// The number of rounds (default 5).
     #[serde(default = "default_rounds")]
+    #[schema(minimum = 1, maximum = 100, default = 5)]
     pub rounds: u32,
     /// A name for people to tell sessions apart.
     #[serde(default)]
+    #[schema(max_length = 200)]
     pub name: String,
     /// New names for the problem's people (its human agents, in file order),
     /// one per person; empty keeps the problem's ids.
@@ -70,6 +91,7 @@ pub struct CreateRequest {
     pub people: Vec<String>,
     /// Generations of each round's search (default the library's).
     #[serde(default)]
+    #[schema(minimum = 1, maximum = 10000)]
     pub generations: Option<usize>,
     /// The seed of every random choice (default: drawn from the clock).
     #[serde(default)]
@@ -251,13 +273,14 @@ pub fn record(
 }
 
 /// A session in a list.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
 pub struct SessionSummary {
     /// The id.
     pub id: i64,
     /// The name.
     pub name: String,
     /// The strategy.
+    #[schema(value_type = crate::openapi::StrategyName)]
     pub strategy: String,
     /// Whether it was drawn at random.
     pub drawn: bool,
@@ -285,7 +308,7 @@ impl SessionSummary {
 }
 
 /// A finished round.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
 pub struct RoundView {
     /// The round, from 1.
     pub round: u32,
@@ -295,22 +318,26 @@ pub struct RoundView {
     /// schedule's (empty when the round exploited).
     pub explored: Vec<String>,
     /// The schedule the round ran by.
+    #[schema(value_type = crate::openapi::Schedule)]
     pub schedule: ScheduleFile,
     /// What it was expected to achieve.
+    #[schema(value_type = crate::openapi::Expected)]
     pub expected: Expected,
     /// The recorded times.
+    #[schema(value_type = Vec<crate::openapi::Observation>)]
     pub times: Vec<ObservationEntry>,
     /// The observed makespan, seconds.
     pub makespan: f64,
 }
 
 /// A session as the API shows it.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
 pub struct SessionView {
     /// The summary fields.
     #[serde(flatten)]
     pub summary: SessionSummary,
     /// The open round's schedule (`null` when finished).
+    #[schema(value_type = Option<crate::openapi::Schedule>)]
     pub schedule: Option<ScheduleFile>,
     /// The open round's announcement (`null` when finished).
     pub announcement: Option<String>,
@@ -318,6 +345,7 @@ pub struct SessionView {
     /// the session is finished).
     pub explored: Vec<String>,
     /// What the open round's schedule is expected to achieve.
+    #[schema(value_type = Option<crate::openapi::Expected>)]
     pub expected: Option<Expected>,
     /// Every finished round.
     pub history: Vec<RoundView>,
@@ -383,7 +411,11 @@ pub fn path_session_id(path: Result<Path<String>, PathRejection>) -> Result<i64,
     session_id(&id)
 }
 
-async fn create_session(
+/// Creates a session: its round 1 is planned before the answer.
+#[utoipa::path(post, path = "/api/sessions",
+    request_body(content = CreateRequest, content_type = "application/json"),
+    responses((status = 201, description = "The new session", body = SessionView), (status = 400, response = crate::ErrorBody), (status = 401, response = crate::ErrorBody), (status = 413, response = crate::ErrorBody), (status = 422, response = crate::ErrorBody)))]
+pub(crate) async fn create_session(
     State(state): State<AppState>,
     headers: HeaderMap,
     body: Result<Bytes, BytesRejection>,
@@ -404,13 +436,19 @@ async fn create_session(
     Ok(json_created(view))
 }
 
-async fn list_sessions(State(state): State<AppState>) -> Result<Response, ApiError> {
+/// Every session.
+#[utoipa::path(get, path = "/api/sessions",
+    responses((status = 200, description = "Every session", body = Vec<SessionSummary>), (status = 401, response = crate::ErrorBody)))]
+pub(crate) async fn list_sessions(State(state): State<AppState>) -> Result<Response, ApiError> {
     let list = blocking(move || Ok(state.store.list()?)).await?;
     let summaries: Vec<SessionSummary> = list.iter().map(SessionSummary::of).collect();
     Ok(axum::Json(summaries).into_response())
 }
 
-async fn get_session(
+/// One session.
+#[utoipa::path(get, path = "/api/sessions/{id}", params(("id" = i64, Path, description = "The session's id, from 1")),
+    responses((status = 200, description = "The session", body = SessionView), (status = 401, response = crate::ErrorBody), (status = 404, response = crate::ErrorBody)))]
+pub(crate) async fn get_session(
     State(state): State<AppState>,
     path: Result<Path<String>, PathRejection>,
 ) -> Result<Response, ApiError> {
@@ -423,7 +461,15 @@ async fn get_session(
     Ok(axum::Json(view).into_response())
 }
 
-async fn record_times(
+/// Records the open round's times and plans the next round. Only the open
+/// round can be recorded; a stale or repeated submission is 409 and changes
+/// nothing.
+#[utoipa::path(post, path = "/api/sessions/{id}/rounds/{n}/times",
+    params(("id" = i64, Path, description = "The session's id, from 1"), ("n" = u32, Path, description = "The round, from 1")),
+    request_body(content = crate::openapi::Observations, content_type = "application/json",
+        description = "A FORMAT.md observations file: one time per job of the round's schedule"),
+    responses((status = 200, description = "The session, advanced", body = SessionView), (status = 400, response = crate::ErrorBody), (status = 401, response = crate::ErrorBody), (status = 404, response = crate::ErrorBody), (status = 409, response = crate::ErrorBody), (status = 413, response = crate::ErrorBody), (status = 422, response = crate::ErrorBody)))]
+pub(crate) async fn record_times(
     State(state): State<AppState>,
     headers: HeaderMap,
     path: Result<Path<(String, String)>, PathRejection>,
@@ -469,7 +515,10 @@ fn csv(text: String, file: &str) -> Response {
         .into_response()
 }
 
-async fn export_session(
+/// The session's recorded rounds as a study CSV (FORMAT.md, "Study file").
+#[utoipa::path(get, path = "/api/sessions/{id}/export.csv", params(("id" = i64, Path, description = "The session's id, from 1")),
+    responses((status = 200, description = "The study CSV", content_type = "text/csv", body = String), (status = 401, response = crate::ErrorBody), (status = 404, response = crate::ErrorBody)))]
+pub(crate) async fn export_session(
     State(state): State<AppState>,
     path: Result<Path<String>, PathRejection>,
 ) -> Result<Response, ApiError> {
@@ -483,7 +532,10 @@ async fn export_session(
     Ok(csv(text, &format!("session-{id}.csv")))
 }
 
-async fn export_all(State(state): State<AppState>) -> Result<Response, ApiError> {
+/// Every session's recorded rounds as one study CSV.
+#[utoipa::path(get, path = "/api/export.csv",
+    responses((status = 200, description = "The study CSV", content_type = "text/csv", body = String), (status = 401, response = crate::ErrorBody)))]
+pub(crate) async fn export_all(State(state): State<AppState>) -> Result<Response, ApiError> {
     let text = blocking(move || {
         let mut rows = Vec::new();
         for stored in state.store.list()? {
@@ -496,26 +548,29 @@ async fn export_all(State(state): State<AppState>) -> Result<Response, ApiError>
 }
 
 /// The body of `POST /api/sessions/{id}/survey`: one person's answers.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SurveyRequest {
     /// The person (a human agent of the session's problem).
     pub person: String,
     /// The eighteen answers in item order, each 1 to 7 (checked by
     /// [`Answers::new`], whose messages name the item).
+    #[schema(value_type = Vec<crate::openapi::Answer>, min_items = 18, max_items = 18)]
     pub answers: Vec<serde_json::Value>,
 }
 
 /// A stored questionnaire as the API shows it.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
 pub struct SurveyView {
     /// The session.
     pub session: i64,
     /// The person.
     pub person: String,
     /// The answers, in item order.
+    #[schema(value_type = Vec<crate::openapi::Answer>)]
     pub answers: Answers,
     /// The three scale scores.
+    #[schema(value_type = crate::openapi::Scores)]
     pub scores: Scores,
 }
 
@@ -618,7 +673,12 @@ pub fn submit_survey(
     }
 }
 
-async fn submit_survey_json(
+/// Stores one person's post-session questionnaire: once the last round is
+/// recorded, once per person.
+#[utoipa::path(post, path = "/api/sessions/{id}/survey", params(("id" = i64, Path, description = "The session's id, from 1")),
+    request_body(content = SurveyRequest, content_type = "application/json"),
+    responses((status = 201, description = "Stored, with the scale scores", body = SurveyView), (status = 400, response = crate::ErrorBody), (status = 401, response = crate::ErrorBody), (status = 404, response = crate::ErrorBody), (status = 409, response = crate::ErrorBody), (status = 413, response = crate::ErrorBody), (status = 422, response = crate::ErrorBody)))]
+pub(crate) async fn submit_survey_json(
     State(state): State<AppState>,
     headers: HeaderMap,
     path: Result<Path<String>, PathRejection>,
@@ -648,7 +708,10 @@ pub fn session_surveys(state: &AppState, id: i64) -> Result<Vec<SurveyView>, Api
         .collect()
 }
 
-async fn list_surveys(
+/// The session's questionnaires.
+#[utoipa::path(get, path = "/api/sessions/{id}/survey", params(("id" = i64, Path, description = "The session's id, from 1")),
+    responses((status = 200, description = "Every stored questionnaire of the session", body = Vec<SurveyView>), (status = 401, response = crate::ErrorBody), (status = 404, response = crate::ErrorBody)))]
+pub(crate) async fn list_surveys(
     State(state): State<AppState>,
     path: Result<Path<String>, PathRejection>,
 ) -> Result<Response, ApiError> {
@@ -681,7 +744,11 @@ fn survey_rows(
         .collect()
 }
 
-async fn export_session_surveys(
+/// The session's questionnaires as CSV: session, strategy, person, fluency,
+/// trust, difficulty, q1 to q18.
+#[utoipa::path(get, path = "/api/sessions/{id}/survey.csv", params(("id" = i64, Path, description = "The session's id, from 1")),
+    responses((status = 200, description = "The questionnaire CSV", content_type = "text/csv", body = String), (status = 401, response = crate::ErrorBody), (status = 404, response = crate::ErrorBody)))]
+pub(crate) async fn export_session_surveys(
     State(state): State<AppState>,
     path: Result<Path<String>, PathRejection>,
 ) -> Result<Response, ApiError> {
@@ -698,7 +765,12 @@ async fn export_session_surveys(
     Ok(csv(text, &format!("session-{id}-survey.csv")))
 }
 
-async fn export_all_surveys(State(state): State<AppState>) -> Result<Response, ApiError> {
+/// Every session's questionnaires as one CSV.
+#[utoipa::path(get, path = "/api/survey.csv",
+    responses((status = 200, description = "The questionnaire CSV", content_type = "text/csv", body = String), (status = 401, response = crate::ErrorBody)))]
+pub(crate) async fn export_all_surveys(
+    State(state): State<AppState>,
+) -> Result<Response, ApiError> {
     let text = blocking(move || {
         let sessions = state.store.list()?;
         let surveys = state.store.surveys(None)?;

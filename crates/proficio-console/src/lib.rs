@@ -11,6 +11,7 @@
 
 pub mod api;
 pub mod auth;
+pub mod openapi;
 pub mod pages;
 pub mod serve;
 pub mod store;
@@ -138,11 +139,21 @@ impl From<StoreError> for ApiError {
     }
 }
 
+/// The body of every error answer.
+#[derive(Debug, serde::Serialize, utoipa::ToSchema, utoipa::ToResponse)]
+#[response(description = "What is wrong, naming the place")]
+pub struct ErrorBody {
+    /// What is wrong.
+    pub error: String,
+}
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         (
             self.status,
-            axum::Json(serde_json::json!({ "error": self.message })),
+            axum::Json(ErrorBody {
+                error: self.message,
+            }),
         )
             .into_response()
     }
