@@ -1,6 +1,7 @@
 //! The console's pages in a real browser: the app on a free loopback port
 //! with a temporary database, Debian's headless Chromium driven over
-//! WebDriver (chromedriver, with fantoccini), an operator's round typed in.
+//! WebDriver (chromedriver, with fantoccini), an operator's round typed in,
+//! then a sign-in to a console with a token.
 //!
 //! It needs `/usr/bin/chromium` and `/usr/bin/chromedriver` (`.ci/browser-deps`
 //! installs them; `PROFICIO_CHROMIUM` and `PROFICIO_CHROMEDRIVER` name other
@@ -421,6 +422,79 @@ async fn operator_round(client: &Client, base: &str, store: &Arc<dyn Store>, art
     screenshot(client, artifacts, "console-round-2.png").await;
 }
 
+/// A console with a token in the browser: a page leads to the sign-in form,
+/// the token typed there signs in (the cookie then goes with every page),
+/// and the create form (its `csrf` field) starts a session.
+async fn operator_signs_in(client: &Client, base: &str, store: &Arc<dyn Store>) {
+    client.goto(&format!("{base}/sessions/1")).await.unwrap();
+    until("the sign-in form", || async {
+        let url = client.current_url().await.ok()?;
+        (url.path() == "/login").then_some(())
+    })
+    .await;
+    assert_eq!(client.title().await.unwrap(), "Sign in");
+    let token = client
+        .find(Locator::Css("form[action='/login'] input[name='token']"))
+        .await
+        .unwrap();
+    type_into(&token, "wrong").await;
+    client
+        .find(Locator::Css("form[action='/login'] button[type='submit']"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let refused = text_of(client, "p.error").await;
+    assert!(refused.contains("not this console's token"), "{refused}");
+    let token = client
+        .find(Locator::Css("form[action='/login'] input[name='token']"))
+        .await
+        .unwrap();
+    type_into(&token, "browser-s3cret").await;
+    client
+        .find(Locator::Css("form[action='/login'] button[type='submit']"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    // Back where it was asked for: no session 1 yet, so the error page.
+    until("the page asked for", || async {
+        let url = client.current_url().await.ok()?;
+        (url.path() == "/sessions/1").then_some(())
+    })
+    .await;
+    client.goto(&format!("{base}/")).await.unwrap();
+    assert_eq!(client.title().await.unwrap(), "proficio sessions");
+    // The cookie is not readable by the page's scripts.
+    let cookies = client
+        .execute("return document.cookie", vec![])
+        .await
+        .unwrap();
+    assert_eq!(cookies, serde_json::json!(""), "the cookie is HttpOnly");
+    let rounds = client
+        .find(Locator::Css("form[action='/sessions'] [name='rounds']"))
+        .await
+        .unwrap();
+    type_into(&rounds, "1").await;
+    client
+        .find(Locator::Css(
+            "form[action='/sessions'] button[type='submit']",
+        ))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    wait_for_round(client, 1, 1).await;
+    assert_eq!(
+        store.list().unwrap().len(),
+        1,
+        "the signed-in form created it"
+    );
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_operator_records_a_round_in_the_browser() {
     let chromium = binary("PROFICIO_CHROMIUM", "/usr/bin/chromium");
@@ -471,13 +545,30 @@ async fn an_operator_records_a_round_in_the_browser() {
         .nth(2)
         .unwrap();
     let artifacts = root.join("target/test-artifacts");
-    let outcome =
-        tokio::time::timeout(WHOLE, operator_round(&client, &base, &store, &artifacts)).await;
+    // A second console, with a token, on a store of its own.
+    let guarded_store: Arc<dyn Store> =
+        Arc::new(SqliteStore::open(&dir.path().join("guarded.db")).expect("the store opens"));
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let guarded_base = format!("http://{}", listener.local_addr().unwrap());
+    let guarded = tokio::spawn({
+        let config = Config {
+            token: Some("browser-s3cret".into()),
+            time_limit: 2.0,
+        };
+        let app = app(guarded_store.clone(), config);
+        async move { axum::serve(listener, app).await.unwrap() }
+    });
+    let outcome = tokio::time::timeout(WHOLE, async {
+        operator_round(&client, &base, &store, &artifacts).await;
+        operator_signs_in(&client, &guarded_base, &guarded_store).await;
+    })
+    .await;
     // The session is closed on success; on a failure the driver's drop ends
     // the browser with it.
     let _ = tokio::time::timeout(Duration::from_secs(10), client.close()).await;
     drop(driver);
     server.abort();
+    guarded.abort();
     assert!(outcome.is_ok(), "the browser test took over {WHOLE:?}");
     eprintln!("browser test: {:.1} s", started.elapsed().as_secs_f64());
 }
