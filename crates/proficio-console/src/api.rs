@@ -21,7 +21,6 @@ use crate::{ApiError, AppState, authorize, blocking};
 /// The API's routes.
 pub fn routes() -> Router<AppState> {
     Router::new()
-        .route("/api/openapi.json", get(openapi))
         .route("/api/health", get(health))
         .route("/api/sessions", get(list_sessions).post(create_session))
         .route("/api/sessions/{id}", get(get_session))
@@ -35,17 +34,6 @@ pub fn routes() -> Router<AppState> {
         .route("/api/sessions/{id}/survey.csv", get(export_session_surveys))
         .route("/api/survey.csv", get(export_all_surveys))
         .fallback(|| async { ApiError::new(StatusCode::NOT_FOUND, "no such page") })
-}
-
-/// The OpenAPI description of this API.
-#[utoipa::path(get, path = "/api/openapi.json", security(()),
-    responses((status = 200, description = "This document (OpenAPI 3.1)", content_type = "application/json", body = Object)))]
-pub(crate) async fn openapi() -> Response {
-    (
-        [(header::CONTENT_TYPE, "application/json")],
-        crate::openapi::json(),
-    )
-        .into_response()
 }
 
 /// `GET /api/health`: the console answers (open to all, for a service
@@ -75,7 +63,7 @@ pub struct CreateRequest {
     #[schema(value_type = Object)]
     pub problem: serde_json::Value,
     /// A strategy's name, or `random`.
-    #[schema(value_type = crate::openapi::StrategyChoice)]
+    #[schema(value_type = crate::schemas::StrategyChoice)]
     pub strategy: String,
     /// The number of rounds (default 5).
     #[serde(default = "default_rounds")]
@@ -280,7 +268,7 @@ pub struct SessionSummary {
     /// The name.
     pub name: String,
     /// The strategy.
-    #[schema(value_type = crate::openapi::StrategyName)]
+    #[schema(value_type = crate::schemas::StrategyName)]
     pub strategy: String,
     /// Whether it was drawn at random.
     pub drawn: bool,
@@ -318,13 +306,13 @@ pub struct RoundView {
     /// schedule's (empty when the round exploited).
     pub explored: Vec<String>,
     /// The schedule the round ran by.
-    #[schema(value_type = crate::openapi::Schedule)]
+    #[schema(value_type = crate::schemas::Schedule)]
     pub schedule: ScheduleFile,
     /// What it was expected to achieve.
-    #[schema(value_type = crate::openapi::Expected)]
+    #[schema(value_type = crate::schemas::Expected)]
     pub expected: Expected,
     /// The recorded times.
-    #[schema(value_type = Vec<crate::openapi::Observation>)]
+    #[schema(value_type = Vec<crate::schemas::Observation>)]
     pub times: Vec<ObservationEntry>,
     /// The observed makespan, seconds.
     pub makespan: f64,
@@ -337,7 +325,7 @@ pub struct SessionView {
     #[serde(flatten)]
     pub summary: SessionSummary,
     /// The open round's schedule (`null` when finished).
-    #[schema(value_type = Option<crate::openapi::Schedule>)]
+    #[schema(value_type = Option<crate::schemas::Schedule>)]
     pub schedule: Option<ScheduleFile>,
     /// The open round's announcement (`null` when finished).
     pub announcement: Option<String>,
@@ -345,7 +333,7 @@ pub struct SessionView {
     /// the session is finished).
     pub explored: Vec<String>,
     /// What the open round's schedule is expected to achieve.
-    #[schema(value_type = Option<crate::openapi::Expected>)]
+    #[schema(value_type = Option<crate::schemas::Expected>)]
     pub expected: Option<Expected>,
     /// Every finished round.
     pub history: Vec<RoundView>,
@@ -466,7 +454,7 @@ pub(crate) async fn get_session(
 /// nothing.
 #[utoipa::path(post, path = "/api/sessions/{id}/rounds/{n}/times",
     params(("id" = i64, Path, description = "The session's id, from 1"), ("n" = u32, Path, description = "The round, from 1")),
-    request_body(content = crate::openapi::Observations, content_type = "application/json",
+    request_body(content = crate::schemas::Observations, content_type = "application/json",
         description = "A FORMAT.md observations file: one time per job of the round's schedule"),
     responses((status = 200, description = "The session, advanced", body = SessionView), (status = 400, response = crate::ErrorBody), (status = 401, response = crate::ErrorBody), (status = 404, response = crate::ErrorBody), (status = 409, response = crate::ErrorBody), (status = 413, response = crate::ErrorBody), (status = 422, response = crate::ErrorBody)))]
 pub(crate) async fn record_times(
@@ -555,7 +543,7 @@ pub struct SurveyRequest {
     pub person: String,
     /// The eighteen answers in item order, each 1 to 7 (checked by
     /// [`Answers::new`], whose messages name the item).
-    #[schema(value_type = Vec<crate::openapi::Answer>, min_items = 18, max_items = 18)]
+    #[schema(value_type = Vec<crate::schemas::Answer>, min_items = 18, max_items = 18)]
     pub answers: Vec<serde_json::Value>,
 }
 
@@ -567,10 +555,10 @@ pub struct SurveyView {
     /// The person.
     pub person: String,
     /// The answers, in item order.
-    #[schema(value_type = Vec<crate::openapi::Answer>)]
+    #[schema(value_type = Vec<crate::schemas::Answer>)]
     pub answers: Answers,
     /// The three scale scores.
-    #[schema(value_type = crate::openapi::Scores)]
+    #[schema(value_type = crate::schemas::Scores)]
     pub scores: Scores,
 }
 

@@ -7,8 +7,8 @@
 //!   pages' sign-in cookie, so that the pages' links to the CSV exports work
 //!   in the browser; a write always needs the header.
 //! - Every page needs the sign-in cookie; a page asked for without it
-//!   redirects to the sign-in form ([`LOGIN`]), which takes the token and
-//!   sets the cookie.
+//!   redirects to the sign-in form ([`LOGIN`], the page of
+//!   `pages::login`), which takes the token and sets the cookie ([`sign_in`]).
 //! - Open to all: [`OPEN`] (the OpenAPI document, the health route and the
 //!   sign-in form).
 //!
@@ -20,13 +20,10 @@
 //! handler checks it ([`check_form`]); the cookie is also `SameSite=Strict`,
 //! so a browser does not send it with another site's requests at all.
 
-use axum::Router;
-use axum::extract::rejection::QueryRejection;
-use axum::extract::{Form, FromRequestParts, Query, Request, State};
+use axum::extract::{FromRequestParts, Request, State};
 use axum::http::{HeaderMap, HeaderValue, Method, StatusCode, header, request::Parts};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Redirect, Response};
-use axum::routing::{get, post};
 use hmac::{Hmac, KeyInit, Mac};
 use maud::{Markup, html};
 use sha2::Sha256;
@@ -41,9 +38,6 @@ pub const OPEN: [&str; 3] = ["/api/openapi.json", "/api/health", LOGIN];
 
 /// The sign-in cookie's name.
 pub const COOKIE: &str = "proficio_session";
-
-/// How long a wrong token's answer waits, so that guessing is slow.
-const WRONG_TOKEN_DELAY: std::time::Duration = std::time::Duration::from_secs(1);
 
 /// The key of this console's cookies and forms, drawn when it starts.
 pub struct Keys {
@@ -191,7 +185,7 @@ fn signed_in(state: &AppState, headers: &HeaderMap) -> Option<Signed> {
 /// console made of plain characters (no scheme, no `//host`, nothing to
 /// encode), else the session list. Anything else could send a signed-in
 /// operator to another site.
-fn safe_next(next: Option<&str>) -> &str {
+pub fn safe_next(next: Option<&str>) -> &str {
     match next {
         Some(path)
             if path.starts_with('/')
@@ -245,103 +239,23 @@ pub async fn guard(State(state): State<AppState>, mut request: Request, next: Ne
     }
 }
 
-/// The sign-in routes (the form, and signing out).
-pub fn routes() -> Router<AppState> {
-    Router::new()
-        .route(LOGIN, get(login_page).post(login))
-        .route("/logout", post(logout))
-}
-
-#[derive(serde::Deserialize)]
-struct LoginQuery {
-    next: Option<String>,
-}
-
-/// The sign-in page, with a message when the last try was wrong.
-fn login_html(next: &str, message: Option<&str>) -> Markup {
-    let body = html! {
-        h1 { "Sign in" }
-        p { "This console needs its token (the one it was started with) for every page." }
-        @if let Some(message) = message {
-            p.error role="alert" { (message) }
-        }
-        form method="post" action=(LOGIN) {
-            input type="hidden" name="next" value=(next);
-            label {
-                "Token "
-                input type="password" name="token" autocomplete="current-password" required autofocus;
-            }
-            button type="submit" { "Sign in" }
-        }
-    };
-    crate::pages::page("Sign in", body)
-}
-
-async fn login_page(
-    State(state): State<AppState>,
-    query: Result<Query<LoginQuery>, QueryRejection>,
-) -> Response {
-    // A query that does not parse leads to the list, like a bad `next`.
-    let next = query.ok().and_then(|Query(q)| q.next);
-    let next = safe_next(next.as_deref());
-    if state.config.token.is_none() {
-        return Redirect::to(next).into_response();
-    }
-    login_html(next, None).into_response()
-}
-
-async fn login(
-    State(state): State<AppState>,
-    Form(fields): Form<Vec<(String, String)>>,
-) -> Response {
-    let field = |name: &str| {
-        fields
-            .iter()
-            .find(|(k, _)| k == name)
-            .map(|(_, v)| v.as_str())
-    };
-    let next = safe_next(field("next"));
-    let given = field("token").filter(|t| !t.is_empty());
-    if state.config.token.is_none() {
-        return Redirect::to(next).into_response();
-    }
-    if !token_matches(&state.config, given) {
-        tokio::time::sleep(WRONG_TOKEN_DELAY).await;
-        return (
-            StatusCode::UNAUTHORIZED,
-            login_html(next, Some("That is not this console's token.")),
-        )
-            .into_response();
+/// Signs in with `given`: the `Set-Cookie` header of a new sign-in when it
+/// is the console's token, `None` otherwise (and always without a token).
+pub fn sign_in(state: &AppState, given: Option<&str>) -> Option<HeaderValue> {
+    state.config.token.as_ref()?;
+    if !token_matches(&state.config, given.filter(|t| !t.is_empty())) {
+        return None;
     }
     let cookie = format!(
         "{COOKIE}={}; HttpOnly; SameSite=Strict; Path=/",
         state.keys.new_session()
     );
-    let mut response = Redirect::to(next).into_response();
-    if let Ok(value) = HeaderValue::from_str(&cookie) {
-        response.headers_mut().insert(header::SET_COOKIE, value);
-    }
-    response
+    HeaderValue::from_str(&cookie).ok()
 }
 
-async fn logout(
-    State(state): State<AppState>,
-    signed: Signed,
-    Form(fields): Form<Vec<(String, String)>>,
-) -> Response {
-    let given = fields
-        .iter()
-        .find(|(k, _)| k == "csrf")
-        .map(|(_, v)| v.as_str());
-    if let Err(e) = check_form(&state, &signed, given) {
-        return e.into_response();
-    }
-    let mut response = Redirect::to(LOGIN).into_response();
-    response.headers_mut().insert(
-        header::SET_COOKIE,
-        HeaderValue::from_static("proficio_session=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0"),
-    );
-    response
+/// The `Set-Cookie` header that ends a sign-in in the browser.
+pub fn sign_out() -> HeaderValue {
+    HeaderValue::from_static("proficio_session=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0")
 }
 
 #[cfg(test)]

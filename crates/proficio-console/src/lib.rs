@@ -13,6 +13,7 @@ pub mod api;
 pub mod auth;
 pub mod openapi;
 pub mod pages;
+pub mod schemas;
 pub mod serve;
 pub mod store;
 
@@ -77,8 +78,8 @@ pub fn app(store: Arc<dyn Store>, config: Config) -> Router {
         keys: Arc::new(auth::Keys::random()),
     };
     api::routes()
+        .route("/api/openapi.json", axum::routing::get(openapi::document))
         .merge(pages::routes())
-        .merge(auth::routes())
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
             auth::guard,

@@ -6,6 +6,7 @@
 //! only markup let through as it is is the charts' SVG (drawn, and escaped,
 //! by `proficio_lab::chart`) and the style sheet.
 
+pub mod login;
 pub mod summary;
 
 /// The charts, drawn by the lab's chart module (the console's own line
@@ -44,6 +45,7 @@ pub fn routes() -> Router<AppState> {
         .route("/sessions/{id}/rounds/{n}", post(record_form))
         .route("/sessions/{id}/summary", get(summary::summary_page))
         .route("/sessions/{id}/survey", post(summary::survey_form_post))
+        .merge(login::routes())
 }
 
 /// A field's message without the library's place: beside the field the
