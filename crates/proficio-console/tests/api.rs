@@ -238,20 +238,6 @@ async fn a_five_round_session_runs_to_the_end_and_exports(db: Db) {
         .unwrap();
     assert_eq!(all, text);
 
-    let (status, spec) = server.get("/api/openapi.json").await;
-    assert_eq!(status, StatusCode::OK);
-    for path in [
-        "/api/sessions",
-        "/api/sessions/{id}",
-        "/api/sessions/{id}/rounds/{n}/times",
-        "/api/sessions/{id}/export.csv",
-        "/api/export.csv",
-        "/api/sessions/{id}/survey",
-        "/api/sessions/{id}/survey.csv",
-        "/api/survey.csv",
-    ] {
-        assert!(spec["paths"][path].is_object(), "{path} is not described");
-    }
     server.stop().await;
 }
 
@@ -512,13 +498,15 @@ async fn with_a_token_every_write_needs_it(db: Db) {
         .await
         .unwrap();
     assert_eq!(wrong.status(), StatusCode::UNAUTHORIZED);
-    let listed = server
-        .client
-        .get(server.url("/api/sessions"))
-        .bearer_auth("s3cret")
-        .send()
-        .await
-        .unwrap();
+    // Reads need the token too.
+    let read = |path: String| {
+        server
+            .client
+            .get(server.url(&path))
+            .bearer_auth("s3cret")
+            .send()
+    };
+    let listed = read("/api/sessions".into()).await.unwrap();
     assert_eq!(listed.json::<Value>().await.unwrap(), json!([]));
     let created = send(Some("s3cret"), "/api/sessions".into(), body)
         .await
@@ -529,24 +517,20 @@ async fn with_a_token_every_write_needs_it(db: Db) {
     let refused = send(None, path.clone(), good_times(&view)).await.unwrap();
     assert_eq!(refused.status(), StatusCode::UNAUTHORIZED);
     assert!(refused.text().await.unwrap().contains("Bearer"));
-    let still = server
-        .client
-        .get(server.url(&format!("/api/sessions/{}", id_of(&view))))
-        .bearer_auth("s3cret")
-        .send()
+    let still = read(format!("/api/sessions/{}", id_of(&view)))
         .await
         .unwrap();
     assert_eq!(still.json::<Value>().await.unwrap()["round"], 1);
     let done = send(Some("s3cret"), path, good_times(&view)).await.unwrap();
     assert_eq!(done.status(), StatusCode::OK);
-    // Reads need the token too, and a page a sign-in (`tests/pages.rs`).
-    let read = server
+    // Without it a read is refused, and a page leads to the sign-in (`tests/pages.rs`).
+    let anonymous = server
         .client
         .get(server.url("/api/sessions"))
         .send()
         .await
         .unwrap();
-    assert_eq!(read.status(), StatusCode::UNAUTHORIZED);
+    assert_eq!(anonymous.status(), StatusCode::UNAUTHORIZED);
     let page = no_redirect_client()
         .get(server.url("/"))
         .send()
@@ -690,14 +674,8 @@ async fn the_create_form_takes_the_bundled_cell_or_an_upload(db: Db) {
             .unwrap()
             .contains("class=\"error\">problem:")
     );
-    let listed = server
-        .client
-        .get(server.url("/api/sessions"))
-        .bearer_auth("s3cret")
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(listed.json::<Value>().await.unwrap(), json!([]));
+    let (_, list) = server.get("/api/sessions").await;
+    assert_eq!(list, json!([]));
     // The form's sessions use the default generations: the time limit keeps it short.
     let made = no_redirect
         .post(server.url("/sessions"))

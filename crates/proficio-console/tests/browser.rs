@@ -270,16 +270,24 @@ async fn type_into(field: &Element, text: &str) {
     field.send_keys(text).await.unwrap();
 }
 
-/// Presses the submit button of round `round`'s form.
-async fn submit_round(client: &Client, round: u32) {
-    let button = format!("form[action*='/rounds/{round}'] button[type='submit']");
+/// Clicks the element at `css` (a form's button).
+async fn press(client: &Client, css: &str) {
     client
-        .find(Locator::Css(&button))
+        .find(Locator::Css(css))
         .await
-        .unwrap()
+        .unwrap_or_else(|e| panic!("no `{css}` on the page: {e}"))
         .click()
         .await
         .unwrap();
+}
+
+/// Presses the submit button of round `round`'s form.
+async fn submit_round(client: &Client, round: u32) {
+    press(
+        client,
+        &format!("form[action*='/rounds/{round}'] button[type='submit']"),
+    )
+    .await;
 }
 
 /// The validation message beside field `i`, if any.
@@ -339,15 +347,7 @@ async fn operator_round(client: &Client, base: &str, store: &Arc<dyn Store>, art
         .await
         .unwrap();
     type_into(&field("rounds").await, &rounds.to_string()).await;
-    client
-        .find(Locator::Css(
-            "form[action='/sessions'] button[type='submit']",
-        ))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    press(client, "form[action='/sessions'] button[type='submit']").await;
 
     wait_for_round(client, 1, rounds).await;
     let url = client.current_url().await.unwrap();
@@ -433,32 +433,18 @@ async fn operator_signs_in(client: &Client, base: &str, store: &Arc<dyn Store>) 
     })
     .await;
     assert_eq!(client.title().await.unwrap(), "Sign in");
-    let token = client
-        .find(Locator::Css("form[action='/login'] input[name='token']"))
-        .await
-        .unwrap();
-    type_into(&token, "wrong").await;
-    client
-        .find(Locator::Css("form[action='/login'] button[type='submit']"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    let sign_in = |token: &'static str| async move {
+        let field = client
+            .find(Locator::Css("form[action='/login'] input[name='token']"))
+            .await
+            .unwrap();
+        type_into(&field, token).await;
+        press(client, "form[action='/login'] button[type='submit']").await;
+    };
+    sign_in("wrong").await;
     let refused = text_of(client, "p.error").await;
     assert!(refused.contains("not this console's token"), "{refused}");
-    let token = client
-        .find(Locator::Css("form[action='/login'] input[name='token']"))
-        .await
-        .unwrap();
-    type_into(&token, "browser-s3cret").await;
-    client
-        .find(Locator::Css("form[action='/login'] button[type='submit']"))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    sign_in("browser-s3cret").await;
     // Back where it was asked for: no session 1 yet, so the error page.
     until("the page asked for", || async {
         let url = client.current_url().await.ok()?;
@@ -478,15 +464,7 @@ async fn operator_signs_in(client: &Client, base: &str, store: &Arc<dyn Store>) 
         .await
         .unwrap();
     type_into(&rounds, "1").await;
-    client
-        .find(Locator::Css(
-            "form[action='/sessions'] button[type='submit']",
-        ))
-        .await
-        .unwrap()
-        .click()
-        .await
-        .unwrap();
+    press(client, "form[action='/sessions'] button[type='submit']").await;
     wait_for_round(client, 1, 1).await;
     assert_eq!(
         store.list().unwrap().len(),

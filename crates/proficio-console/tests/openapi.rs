@@ -50,6 +50,22 @@ fn validator_python() -> Result<String, String> {
     }
 }
 
+/// The validator's Python; `None` (and a line saying the check is
+/// skipped) without one, unless it is required, when the test fails.
+fn validator_or_skip() -> Option<String> {
+    match validator_python() {
+        Ok(python) => Some(python),
+        Err(why) => {
+            assert!(
+                !validator_required(),
+                "PROFICIO_REQUIRE_OPENAPI_VALIDATOR is set but {why}: run .ci/openapi-validator"
+            );
+            eprintln!("skipped the validator: {why}; .ci/openapi-validator installs it");
+            None
+        }
+    }
+}
+
 /// One answer to check against the document: the operation, the status and
 /// the JSON.
 struct Answer {
@@ -250,16 +266,8 @@ async fn the_openapi_document_is_valid_and_describes_the_real_answers() {
     assert_eq!(statuses, [201, 200, 200, 200, 201, 200, 200, 404, 422]);
     task.abort();
 
-    let python = match validator_python() {
-        Ok(python) => python,
-        Err(why) => {
-            assert!(
-                !validator_required(),
-                "PROFICIO_REQUIRE_OPENAPI_VALIDATOR is set but {why}: run .ci/openapi-validator"
-            );
-            eprintln!("skipped the validator: {why}; .ci/openapi-validator installs it");
-            return;
-        }
+    let Some(python) = validator_or_skip() else {
+        return;
     };
     let doc_file = dir.path().join("openapi.json");
     std::fs::write(&doc_file, serde_json::to_string(&doc).unwrap()).unwrap();
@@ -295,16 +303,8 @@ async fn the_openapi_document_is_valid_and_describes_the_real_answers() {
 /// is an answer with a field the document does not describe.
 #[test]
 fn the_checker_refuses_the_old_fault_and_an_undescribed_field() {
-    let python = match validator_python() {
-        Ok(python) => python,
-        Err(why) => {
-            assert!(
-                !validator_required(),
-                "PROFICIO_REQUIRE_OPENAPI_VALIDATOR is set but {why}"
-            );
-            eprintln!("skipped: {why}");
-            return;
-        }
+    let Some(python) = validator_or_skip() else {
+        return;
     };
     let dir = tempfile::tempdir().unwrap();
     let check = |doc: &Value, answers: &[(&str, &Value)]| {

@@ -79,13 +79,7 @@ impl Server {
             .send()
             .await
             .unwrap();
-        let status = response.status();
-        let location = response
-            .headers()
-            .get("location")
-            .map(|l| l.to_str().unwrap().to_string())
-            .unwrap_or_default();
-        (status, location, response.text().await.unwrap())
+        answer(response).await
     }
 
     async fn create(&self, rounds: u32, extra: Value) -> Value {
@@ -109,6 +103,17 @@ impl Server {
         assert_eq!(status, StatusCode::OK, "{next}");
         next
     }
+}
+
+/// A response's status, where it leads (if it redirects) and its text.
+async fn answer(response: reqwest::Response) -> (StatusCode, String, String) {
+    let status = response.status();
+    let location = response
+        .headers()
+        .get("location")
+        .map(|l| l.to_str().unwrap().to_string())
+        .unwrap_or_default();
+    (status, location, response.text().await.unwrap())
 }
 
 /// The distinct tasks `person` has done in the recorded rounds of `view`.
@@ -372,13 +377,7 @@ fn csrf_of(html: &str) -> String {
 impl Server {
     /// Signs in with `token` through the sign-in form: the cookie's value.
     async fn sign_in(&self, token: &str) -> String {
-        let response = self
-            .client
-            .post(self.url("/login"))
-            .form(&[("token", token), ("next", "/")])
-            .send()
-            .await
-            .unwrap();
+        let response = self.login(token, "/").await;
         assert_eq!(response.status(), StatusCode::SEE_OTHER);
         set_cookie(&response, "proficio_session")
             .expect("a sign-in cookie")
@@ -401,13 +400,40 @@ impl Server {
             request = self.with_cookie(request, cookie);
         }
         let response = request.send().await.unwrap();
-        let status = response.status();
-        let location = response
-            .headers()
-            .get("location")
-            .map(|l| l.to_str().unwrap().to_string())
-            .unwrap_or_default();
-        (status, location, response.text().await.unwrap())
+        answer(response).await
+    }
+
+    /// Sends the create form (`POST /sessions`, multipart).
+    async fn create_form(&self, form: reqwest::multipart::Form) -> reqwest::Response {
+        self.client
+            .post(self.url("/sessions"))
+            .multipart(form)
+            .send()
+            .await
+            .unwrap()
+    }
+
+    /// A JSON read through the API with the token.
+    async fn read(&self, path: &str, token: &str) -> Value {
+        let response = self
+            .client
+            .get(self.url(path))
+            .bearer_auth(token)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(response.status(), StatusCode::OK, "GET {path}");
+        response.json().await.unwrap()
+    }
+
+    /// Posts the sign-in form.
+    async fn login(&self, token: &str, next: &str) -> reqwest::Response {
+        self.client
+            .post(self.url("/login"))
+            .form(&[("token", token), ("next", next)])
+            .send()
+            .await
+            .unwrap()
     }
 
     /// A form post with the sign-in cookie.
@@ -537,13 +563,7 @@ async fn with_a_token_pages_need_a_sign_in_and_their_forms_a_csrf_value() {
     assert!(html.contains("name=\"next\" value=\"/\""), "{html}");
 
     // A wrong token: the form again, no cookie.
-    let response = server
-        .client
-        .post(server.url("/login"))
-        .form(&[("token", "guess"), ("next", "/")])
-        .send()
-        .await
-        .unwrap();
+    let response = server.login("guess", "/").await;
     assert_eq!(response.status(), StatusCode::UNAUTHORIZED);
     assert!(set_cookie(&response, "proficio_session").is_none());
     assert!(
@@ -555,13 +575,7 @@ async fn with_a_token_pages_need_a_sign_in_and_their_forms_a_csrf_value() {
     );
 
     // The right one: a cookie that is not the token, HttpOnly, SameSite=Strict, Path=/.
-    let response = server
-        .client
-        .post(server.url("/login"))
-        .form(&[("token", "s3cret"), ("next", "/sessions/1/summary")])
-        .send()
-        .await
-        .unwrap();
+    let response = server.login("s3cret", "/sessions/1/summary").await;
     assert_eq!(response.status(), StatusCode::SEE_OTHER);
     assert_eq!(response.headers()["location"], "/sessions/1/summary");
     let (cookie, header) = set_cookie(&response, "proficio_session").expect("a cookie");
@@ -635,14 +649,10 @@ async fn with_a_token_pages_need_a_sign_in_and_their_forms_a_csrf_value() {
     let (status, location, _) = server.form("/sessions/1/survey", &fields).await;
     assert_eq!(status, StatusCode::SEE_OTHER);
     assert_eq!(location, "/login?next=/");
-    let answers = server
-        .client
-        .get(server.url("/api/sessions/1/survey"))
-        .bearer_auth("s3cret")
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(answers.json::<Value>().await.unwrap(), json!([]));
+    assert_eq!(
+        server.read("/api/sessions/1/survey", "s3cret").await,
+        json!([])
+    );
     // With its own value it is stored.
     fields.pop();
     fields.push(("csrf".into(), csrf.clone()));
@@ -650,14 +660,10 @@ async fn with_a_token_pages_need_a_sign_in_and_their_forms_a_csrf_value() {
         .signed_form("/sessions/1/survey", &cookie, &fields)
         .await;
     assert_eq!(status, StatusCode::SEE_OTHER);
-    let answers = server
-        .client
-        .get(server.url("/api/sessions/1/survey"))
-        .bearer_auth("s3cret")
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(answers.json::<Value>().await.unwrap()[0]["person"], "alex");
+    assert_eq!(
+        server.read("/api/sessions/1/survey", "s3cret").await[0]["person"],
+        "alex"
+    );
 
     // The create form (multipart) checks it too.
     let create = |csrf: Option<&str>| {
@@ -744,13 +750,7 @@ async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questio
             "people[1]: two agents would be called `sawyer`",
         ),
     ] {
-        let response = server
-            .client
-            .post(server.url("/sessions"))
-            .multipart(form(people))
-            .send()
-            .await
-            .unwrap();
+        let response = server.create_form(form(people)).await;
         assert_eq!(
             response.status(),
             StatusCode::UNPROCESSABLE_ENTITY,
@@ -828,13 +828,7 @@ async fn renamed_people_appear_escaped_in_the_schedule_the_pages_and_the_questio
             "problem",
             reqwest::multipart::Part::text(LEGO).file_name("p.json"),
         );
-    let response = server
-        .client
-        .post(server.url("/sessions"))
-        .multipart(upload)
-        .send()
-        .await
-        .unwrap();
+    let response = server.create_form(upload).await;
     assert_eq!(response.status(), StatusCode::SEE_OTHER);
     assert_eq!(template_agents(&db, 2), ["Cy", "Di", "sawyer"]);
 
@@ -889,13 +883,7 @@ async fn a_session_name_with_a_script_and_quotes_comes_out_escaped_on_every_page
         .text("source", "lego")
         .text("strategy", hostile)
         .text("rounds", "1");
-    let response = server
-        .client
-        .post(server.url("/sessions"))
-        .multipart(form)
-        .send()
-        .await
-        .unwrap();
+    let response = server.create_form(form).await;
     assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
     let html = response.text().await.unwrap();
     assert!(
