@@ -210,11 +210,11 @@ pub fn authorize(config: &Config, headers: &HeaderMap) -> Result<(), ApiError> {
 /// Refuses to listen beyond this machine without a token.
 pub fn check_bind(addr: SocketAddr, token: Option<&str>) -> Result<(), String> {
     if token.is_some_and(str::is_empty) {
-        return Err("--token must not be empty".into());
+        return Err("--token (or PROFICIO_TOKEN) must not be empty".into());
     }
     if !addr.ip().is_loopback() && token.is_none() {
         return Err(format!(
-            "refusing to listen on {addr} (not a loopback address) without --token"
+            "refusing to listen on {addr} (not a loopback address) without --token (or PROFICIO_TOKEN)"
         ));
     }
     Ok(())
