@@ -10,7 +10,11 @@
 //! changes nothing.
 
 pub mod api;
+pub mod auth;
+pub mod openapi;
 pub mod pages;
+pub mod schemas;
+pub mod serve;
 pub mod store;
 
 use std::net::SocketAddr;
@@ -37,8 +41,8 @@ pub use proficio::online::{MAX_GENERATIONS, MAX_ROUNDS};
 /// How the console runs.
 #[derive(Clone, Debug)]
 pub struct Config {
-    /// With a token, every write needs `Authorization: Bearer TOKEN` (the
-    /// pages' forms carry it in a `token` field).
+    /// With a token, every API request needs `Authorization: Bearer TOKEN`
+    /// and every page a sign-in with it ([`auth`]).
     pub token: Option<String>,
     /// Each round's search stops after this many seconds at the latest (it is
     /// written into every new session's settings).
@@ -61,16 +65,25 @@ pub struct AppState {
     pub store: Arc<dyn Store>,
     /// The settings.
     pub config: Arc<Config>,
+    /// The key of the sign-in cookies and the forms' CSRF values, drawn when
+    /// the app is built.
+    pub keys: Arc<auth::Keys>,
 }
 
-/// The whole application: API, pages, body limit.
+/// The whole application: API, pages, sign-in, the token's guard, body limit.
 pub fn app(store: Arc<dyn Store>, config: Config) -> Router {
     let state = AppState {
         store,
         config: Arc::new(config),
+        keys: Arc::new(auth::Keys::random()),
     };
     api::routes()
+        .route("/api/openapi.json", axum::routing::get(openapi::document))
         .merge(pages::routes())
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            auth::guard,
+        ))
         .layer(DefaultBodyLimit::max(MAX_BODY))
         .with_state(state)
 }
@@ -127,11 +140,21 @@ impl From<StoreError> for ApiError {
     }
 }
 
+/// The body of every error answer.
+#[derive(Debug, serde::Serialize, utoipa::ToSchema, utoipa::ToResponse)]
+#[response(description = "What is wrong, naming the place")]
+pub struct ErrorBody {
+    /// What is wrong.
+    pub error: String,
+}
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         (
             self.status,
-            axum::Json(serde_json::json!({ "error": self.message })),
+            axum::Json(ErrorBody {
+                error: self.message,
+            }),
         )
             .into_response()
     }
@@ -162,13 +185,19 @@ pub fn token_matches(config: &Config, given: Option<&str>) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
-/// Checks the `Authorization: Bearer TOKEN` of a write (401 otherwise).
-pub fn authorize(config: &Config, headers: &HeaderMap) -> Result<(), ApiError> {
+/// Whether `headers` carry `Authorization: Bearer TOKEN` with the configured
+/// token (always, without one).
+pub fn bearer_matches(config: &Config, headers: &HeaderMap) -> bool {
     let given = headers
         .get(axum::http::header::AUTHORIZATION)
         .and_then(|v| v.to_str().ok())
         .and_then(|v| v.strip_prefix("Bearer "));
-    if token_matches(config, given) {
+    token_matches(config, given)
+}
+
+/// Checks the `Authorization: Bearer TOKEN` of a write (401 otherwise).
+pub fn authorize(config: &Config, headers: &HeaderMap) -> Result<(), ApiError> {
+    if bearer_matches(config, headers) {
         Ok(())
     } else {
         Err(ApiError::new(
@@ -181,11 +210,11 @@ pub fn authorize(config: &Config, headers: &HeaderMap) -> Result<(), ApiError> {
 /// Refuses to listen beyond this machine without a token.
 pub fn check_bind(addr: SocketAddr, token: Option<&str>) -> Result<(), String> {
     if token.is_some_and(str::is_empty) {
-        return Err("--token must not be empty".into());
+        return Err("--token (or PROFICIO_TOKEN) must not be empty".into());
     }
     if !addr.ip().is_loopback() && token.is_none() {
         return Err(format!(
-            "refusing to listen on {addr} (not a loopback address) without --token"
+            "refusing to listen on {addr} (not a loopback address) without --token (or PROFICIO_TOKEN)"
         ));
     }
     Ok(())
@@ -199,25 +228,28 @@ pub struct ServeOptions {
     pub db: String,
     /// The address to listen on.
     pub addr: SocketAddr,
-    /// The write token.
+    /// The token every API request and every page needs ([`Config::token`]).
     pub token: Option<String>,
     /// The per-round search time limit, seconds.
     pub time_limit: f64,
+    /// No line per request on stderr ([`serve::log_request`]).
+    pub quiet: bool,
 }
 
 /// Why [`run`] stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum ServeError {
-    /// The options cannot be used, or the store they name cannot be opened
-    /// (`proficio serve` exits with status 2).
+    /// The options cannot be used, the address cannot be listened on, or the
+    /// store they name cannot be opened (`proficio serve` exits with status 2).
     #[error("{0}")]
     Setup(String),
-    /// Listening or serving failed (status 1).
+    /// Serving failed (status 1).
     #[error("{0}")]
     Serve(String),
 }
 
-/// Opens the store, listens and serves until Ctrl-C (blocking; builds its own runtime).
+/// Listens, opens the store and serves until SIGTERM or Ctrl-C, then
+/// finishes the requests in flight (blocking; builds its own runtime).
 pub fn run(options: ServeOptions) -> Result<(), ServeError> {
     check_bind(options.addr, options.token.as_deref()).map_err(ServeError::Setup)?;
     if !(options.time_limit.is_finite() && options.time_limit > 0.0) {
@@ -226,6 +258,9 @@ pub fn run(options: ServeOptions) -> Result<(), ServeError> {
             options.time_limit
         )));
     }
+    // The address before the store: a console that cannot listen should not
+    // create an SQLite file or run migrations first.
+    let listener = serve::listen(options.addr).map_err(ServeError::Setup)?;
     // Opened before the runtime exists: the PostgreSQL client blocks, which
     // is not allowed on an async thread.
     let store = store::open(&options.db).map_err(|e| ServeError::Setup(e.0))?;
@@ -238,9 +273,11 @@ pub fn run(options: ServeOptions) -> Result<(), ServeError> {
         .enable_all()
         .build()
         .map_err(|e| ServeError::Serve(e.to_string()))?;
+    // Dropping the runtime at the end waits for every blocking task (the
+    // store's writes, a round's search) to return, so a request whose client
+    // went away still finishes its one transaction.
     runtime.block_on(async move {
-        let listener = tokio::net::TcpListener::bind(options.addr)
-            .await
+        let listener = tokio::net::TcpListener::from_std(listener)
             .map_err(|e| ServeError::Serve(format!("cannot listen on {}: {e}", options.addr)))?;
         let local = listener
             .local_addr()
@@ -253,13 +290,18 @@ pub fn run(options: ServeOptions) -> Result<(), ServeError> {
                 time_limit: options.time_limit,
             },
         );
+        let app = if options.quiet {
+            app
+        } else {
+            app.layer(axum::middleware::from_fn(serve::log_request))
+        };
         axum::serve(listener, app)
-            .with_graceful_shutdown(async {
-                let _ = tokio::signal::ctrl_c().await;
-            })
+            .with_graceful_shutdown(serve::shutdown_signal())
             .await
             .map_err(|e| ServeError::Serve(e.to_string()))
-    })
+    })?;
+    eprintln!("proficio: stopped");
+    Ok(())
 }
 
 #[cfg(test)]
