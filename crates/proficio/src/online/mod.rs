@@ -5,6 +5,8 @@
 //!   the robot's announcements, and how `lambda` scales with the makespan.
 //! - [`session`]: [`Session`], the rounds loop as one serialisable value that
 //!   every front end drives (the command line, a server, Python).
+//! - [`live`]: a round driven by events as the team works, re-planned while
+//!   it runs and recorded from its events ([`live::LiveRound`]).
 //! - [`horizon`]: the rounds that remain as one problem, for planning over them.
 //! - [`team`]: a simulated team whose true curves are hidden from the session.
 //! - [`simulate`](mod@simulate): one session scheduling a simulated team, as a trace;
@@ -14,6 +16,7 @@
 pub mod experiment;
 pub mod horizon;
 pub mod limits;
+pub mod live;
 pub mod session;
 pub mod simulate;
 pub mod strategy;

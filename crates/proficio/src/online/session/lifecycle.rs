@@ -8,15 +8,16 @@
 //! round's schedule is validated once: when it is planned, chosen or read.
 
 use super::across_tasks::inform_across_tasks;
+use super::conditioned::Conditioning;
 use super::document::{agent_kind, check_settings, in_document, with_skills};
-use super::planning::{REPLAN_SEED, SEARCH_SEED, round_seed, search, search_from};
+use super::planning::{SEARCH_SEED, round_seed, search};
 use super::{
     JobProgress, RoundChoice, SESSION_VERSION, Session, SessionConfig, SessionFile, invalid,
     match_times, nest,
 };
 use crate::error::InputError;
 use crate::format::{FORMAT_VERSION, ObservationEntry, ObservationsFile, ProblemFile};
-use crate::ids::{AgentId, JobId};
+use crate::ids::AgentId;
 use crate::learning::{self, SkillState, UpdateConfig};
 use crate::model::Problem;
 use crate::observations::Observation;
@@ -387,84 +388,8 @@ impl Session {
     /// since before `now` is earlier than it can really start: a re-planned
     /// schedule is judged slightly optimistically.
     pub fn replan(&mut self, now: f64, progress: &[JobProgress]) -> Result<bool, InputError> {
-        let Some(open) = self.current() else {
-            return Err(invalid(
-                "round",
-                "the session is finished: nothing to re-plan",
-            ));
-        };
-        if !(now.is_finite() && now >= 0.0) {
-            return Err(InputError::OutOfRange {
-                place: "now".into(),
-                value: now,
-                expected: "a finite time >= 0".into(),
-            });
-        }
-        let schedule = self.schedules.last().expect("a session has a round");
-        let mut file = with_skills(&self.file.template, &self.file.skills);
-        let mut pinned = vec![false; file.jobs.len()];
-        for (i, p) in progress.iter().enumerate() {
-            let place = format!("progress[{i}]");
-            let job =
-                self.problem
-                    .job_by_name(&p.job)
-                    .ok_or_else(|| InputError::UnknownReference {
-                        place: format!("{place}.job"),
-                        what: "job",
-                        name: p.job.clone(),
-                    })?;
-            if !(p.start.is_finite() && p.start >= 0.0 && p.start <= now) {
-                return Err(InputError::OutOfRange {
-                    place: format!("{place}.start"),
-                    value: p.start,
-                    expected: format!("a start between 0 and now ({now})"),
-                });
-            }
-            let entry = &mut file.jobs[job.index()];
-            match p.duration {
-                Some(d) if d.is_finite() && d > 0.0 => {
-                    (entry.min, entry.max) = (Some(d), Some(d));
-                }
-                Some(d) => {
-                    return Err(InputError::OutOfRange {
-                        place: format!("{place}.duration"),
-                        value: d,
-                        expected: "a duration must be a finite number > 0".into(),
-                    });
-                }
-                None => {
-                    let ran = now - p.start;
-                    let max = entry.max.unwrap_or(f64::INFINITY);
-                    entry.min = Some(entry.min.unwrap_or(0.0).max(ran).min(max));
-                }
-            }
-            let agent = schedule.agent_of(job);
-            for &earlier in &schedule.jobs_of(agent)[..=schedule.position_of(job)] {
-                pinned[earlier.index()] = true;
-            }
-        }
-        let problem = Problem::from_file(file)?;
-        let start = Schedule::new(&problem, schedule.lists().to_vec())?;
-        let pinned: Vec<JobId> = (0..pinned.len())
-            .filter(|&j| pinned[j])
-            .map(JobId::from_index)
-            .collect();
-        let replans = open.replans + 1;
-        let seed = round_seed(self.file.seed, open.round, REPLAN_SEED + u64::from(replans));
-        let lambda = open.lambda;
-        let best = search_from(&problem, lambda, &self.file.settings, seed, start, pinned);
-        if best.lists() == schedule.lists() {
-            return Ok(false);
-        }
-        let best = Schedule::new(&self.problem, best.lists().to_vec())?;
-        let replanned = best.to_file(&self.problem);
-        let entry = self.file.history.last_mut().expect("an open round");
-        if entry.planned.is_none() {
-            entry.planned = Some(entry.schedule.clone());
-        }
-        entry.schedule = replanned;
-        entry.replans = replans;
-        *self.schedules.last_mut().expect("an open round") = best;
-        Ok(true)
+        let conditioned = self.condition(now, progress, Conditioning::Durations)?;
+        let best = conditioned.search();
+        self.adopt_replan(&conditioned, &best)
     }
 }

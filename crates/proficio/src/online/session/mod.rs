@@ -27,6 +27,10 @@
 //!   [`RoundChoice`]) and the checks of the settings.
 //! - `lifecycle`: starting a session, reading one back, and every change to
 //!   it ([`Session::record`], [`Session::choose`], [`Session::replan`]).
+//! - `conditioned`: the open round conditioned on what has happened in it
+//!   ([`Conditioned`]), which re-plans search and a live round reads its
+//!   expectations from, and the changes of a running round's schedule
+//!   ([`Session::adopt_replan`], [`Session::run_by`]).
 //! - `planning`: planning a round (the exploiting schedule, the strategy's
 //!   own, posterior sampling over the rounds that remain) and what it is
 //!   expected to achieve.
@@ -38,6 +42,7 @@
 //! - `rows`: the recorded rounds as study rows ([`study_rows`]).
 
 mod across_tasks;
+mod conditioned;
 mod document;
 mod lifecycle;
 mod planning;
@@ -46,6 +51,7 @@ mod rows;
 mod times;
 
 pub use across_tasks::informed_states;
+pub use conditioned::{Conditioned, Conditioning};
 pub use document::{
     DEFAULT_GENERATIONS, DEFAULT_POPULATION, Expected, JobProgress, RoundChoice, RoundEntry,
     SESSION_VERSION, SessionConfig, SessionFile, Settings,
