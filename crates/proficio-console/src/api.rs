@@ -349,7 +349,8 @@ fn json_created(view: SessionView) -> Response {
     (StatusCode::CREATED, axum::Json(view)).into_response()
 }
 
-fn body_text(body: Result<Bytes, BytesRejection>) -> Result<String, ApiError> {
+/// A request's body as text (413 over the limit, 400 when not UTF-8).
+pub fn body_text(body: Result<Bytes, BytesRejection>) -> Result<String, ApiError> {
     let body = body.map_err(|e| {
         let status = e.status();
         if status == StatusCode::PAYLOAD_TOO_LARGE {

@@ -10,6 +10,7 @@
 //! changes nothing.
 
 pub mod api;
+pub mod live;
 pub mod pages;
 pub mod store;
 
@@ -71,6 +72,7 @@ pub fn app(store: Arc<dyn Store>, config: Config) -> Router {
     };
     api::routes()
         .merge(pages::routes())
+        .merge(live::routes())
         .layer(DefaultBodyLimit::max(MAX_BODY))
         .with_state(state)
 }

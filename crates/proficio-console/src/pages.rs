@@ -4,6 +4,7 @@
 //! makespan by round, each person's learning curves and the questionnaire.
 //! Everything user-supplied goes through [`escape`].
 
+pub mod live;
 pub mod summary;
 
 /// The charts, drawn by the lab's chart module (the console's own line
@@ -345,7 +346,8 @@ fn session_html(
         format!("Session {}: {}", stored.id, stored.name)
     };
     let mut body = format!(
-        "<p><a href=\"/\">Sessions</a> · <a href=\"/sessions/{id}/summary\">Summary</a></p>\
+        "<p><a href=\"/\">Sessions</a> · <a href=\"/sessions/{id}/summary\">Summary</a> · \
+         <a href=\"/sessions/{id}/live\">Live round</a></p>\
          <h1>{}</h1><p>Strategy {}{}, {} rounds. \
          <a href=\"/api/sessions/{id}/export.csv\">Export (study CSV)</a></p>",
         escape(&title),

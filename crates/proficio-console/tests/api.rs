@@ -52,6 +52,10 @@ on_both_stores!(
     every_session_carries_the_servers_search_time_limit,
     the_questionnaire_is_taken_once_per_person_after_the_last_round,
     an_exploring_round_says_which_jobs_moved_and_the_page_shows_them,
+    a_live_round_runs_through_the_api_with_a_re_plan_and_is_recorded,
+    every_bad_event_is_refused_and_a_repeated_one_applied_once,
+    the_stream_delivers_each_new_state_within_a_second,
+    a_restart_mid_round_resumes_the_live_round,
 );
 
 /// Where a test's sessions are kept; dropped (file or database) with it.
@@ -847,5 +851,471 @@ async fn an_exploring_round_says_which_jobs_moved_and_the_page_shows_them(db: Db
         moved_by_round_three,
         "explore-exploit moved nothing by round 3"
     );
+    server.stop().await;
+}
+
+/// The predecessors of each of the cell's jobs.
+fn predecessors_of(job: &str) -> Vec<String> {
+    lego()["precedence"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["after"] == job)
+        .map(|p| p["before"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// A team that follows the live state's plan in a time of its own (the
+/// round's clock runs on the server, started a day ago, so that every time
+/// the team gives has passed): each job takes `took` seconds where given,
+/// otherwise its expected duration when it was last planned; of the running
+/// jobs' finishes and the starts of the jobs whose agent is free and whose
+/// predecessors have finished, the earliest event comes next, finishes first.
+#[derive(Default)]
+struct Team {
+    expected: std::collections::HashMap<String, f64>,
+    took: Vec<(String, f64)>,
+    events: Vec<Value>,
+}
+
+impl Team {
+    fn taking(took: &[(&str, f64)]) -> Team {
+        Team {
+            took: took.iter().map(|(j, d)| (j.to_string(), *d)).collect(),
+            ..Team::default()
+        }
+    }
+
+    fn at(&self, job: &str, what: &str) -> Option<f64> {
+        self.events
+            .iter()
+            .find(|e| e["job"] == job && e["event"] == what)
+            .map(|e| e["at"].as_f64().unwrap())
+    }
+
+    /// The next event, `None` when every job has finished.
+    fn next(&mut self, state: &Value) -> Option<Value> {
+        let jobs = state["jobs"].as_array().unwrap();
+        for job in jobs.iter().filter(|j| j["state"] == "planned") {
+            let d = job["finish"].as_f64().unwrap() - job["start"].as_f64().unwrap();
+            self.expected.insert(job["job"].as_str().unwrap().into(), d);
+        }
+        let latest = self
+            .events
+            .last()
+            .map_or(0.0, |e| e["at"].as_f64().unwrap());
+        let mut best: Option<(f64, u8, String)> = None;
+        for job in jobs {
+            let name = job["job"].as_str().unwrap();
+            let agent = &job["agent"];
+            let candidate = match job["state"].as_str().unwrap() {
+                "started" => {
+                    let d = self
+                        .took
+                        .iter()
+                        .find(|(j, _)| j == name)
+                        .map_or(self.expected[name], |(_, d)| *d);
+                    Some((self.at(name, "start").unwrap() + d, 0))
+                }
+                "planned" => {
+                    let mine = jobs
+                        .iter()
+                        .filter(|j| j["agent"] == *agent && j["state"] != "planned");
+                    let mut free = Some(latest);
+                    for j in mine {
+                        let f = self.at(j["job"].as_str().unwrap(), "finish");
+                        free = free.zip(f).map(|(a, b)| a.max(b));
+                    }
+                    for p in predecessors_of(name) {
+                        free = free.zip(self.at(&p, "finish")).map(|(a, b)| a.max(b));
+                    }
+                    free.map(|t| (t, 1))
+                }
+                _ => None,
+            };
+            if let Some((at, order)) = candidate
+                && best.as_ref().is_none_or(|(t, o, _)| (at, order) < (*t, *o))
+            {
+                best = Some((at, order, name.to_string()));
+            }
+        }
+        let (at, order, job) = best?;
+        let event = if order == 0 { "finish" } else { "start" };
+        let event = json!({"id": format!("{job}-{event}"), "job": job, "event": event, "at": at});
+        self.events.push(event.clone());
+        Some(event)
+    }
+}
+
+/// What has happened in a live state: each job's agent and state, and its
+/// times where they happened (expected times move with the clock).
+fn happened(state: &Value) -> Vec<Value> {
+    state["jobs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| match j["state"].as_str().unwrap() {
+            "planned" => json!([j["job"], j["agent"], "planned"]),
+            "started" => json!([j["job"], j["agent"], "started", j["start"]]),
+            _ => json!([j["job"], j["agent"], "finished", j["start"], j["finish"]]),
+        })
+        .collect()
+}
+
+/// Posts the team's events to round 1 of session `id` until the round is
+/// recorded or `limit` events are posted; returns the last state.
+async fn play(server: &Server, id: i64, team: &mut Team, mut state: Value, limit: usize) -> Value {
+    for _ in 0..limit {
+        let Some(event) = team.next(&state) else {
+            break;
+        };
+        let (status, next) = server
+            .post(&format!("/api/sessions/{id}/rounds/1/events"), &event)
+            .await;
+        assert_eq!(status, StatusCode::OK, "{event}: {next}");
+        state = next;
+        if state["recorded"] == true {
+            break;
+        }
+    }
+    state
+}
+
+/// A session of the cell searched with 30 generations a round, and its
+/// first round's clock started a day ago (so that every event's time, in
+/// seconds from the round's start, has passed).
+async fn live_session(server: &Server) -> (i64, Value) {
+    let view = server.create_searching("live", "exploit", 2, 30).await;
+    let id = id_of(&view);
+    let (status, state) = server
+        .post(
+            &format!("/api/sessions/{id}/rounds/1/start"),
+            &json!({"ago": 86400}),
+        )
+        .await;
+    assert_eq!(status, StatusCode::OK, "{state}");
+    (id, state)
+}
+
+async fn a_live_round_runs_through_the_api_with_a_re_plan_and_is_recorded(db: Db) {
+    let server = Server::start(&db, Config::default()).await;
+    let view = server.create_searching("live", "exploit", 2, 30).await;
+    let id = id_of(&view);
+    let (status, state) = server
+        .get(&format!("/api/sessions/{id}/rounds/1/live"))
+        .await;
+    assert_eq!(status, StatusCode::OK, "{state}");
+    assert_eq!(
+        (state["session"].as_i64(), &state["started"]),
+        (Some(id), &json!(false))
+    );
+    assert_eq!(state["plan"]["agents"], view["schedule"]["agents"]);
+    let (_, state) = live_session_started(&server, id).await;
+    assert_eq!(state["started"], true);
+    // alex's first job takes 1500 s, ten times its expectation.
+    let alex: Vec<String> = view["schedule"]["agents"]["alex"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|j| j.as_str().unwrap().to_string())
+        .collect();
+    let mut team = Team::taking(&[(alex[0].as_str(), 1500.0)]);
+    let state = play(&server, id, &mut team, state, 100).await;
+    assert_eq!(state["recorded"], true, "{state}");
+    let posted = team.events;
+    assert_eq!(posted.len(), 2 * state["jobs"].as_array().unwrap().len());
+    let replans = state["replans"].as_array().unwrap();
+    assert!(
+        replans.iter().any(|r| r["changed"] == true
+            && r["reason"]
+                .as_str()
+                .unwrap()
+                .contains(&format!("`{}` took 1500 s", alex[0]))),
+        "{replans:?}"
+    );
+    let moved: Vec<&String> = alex[1..]
+        .iter()
+        .filter(|j| {
+            !state["plan"]["agents"]["alex"]
+                .as_array()
+                .unwrap()
+                .contains(&json!(j))
+        })
+        .collect();
+    assert!(
+        !moved.is_empty(),
+        "alex kept {:?}: {}",
+        &alex[1..],
+        state["plan"]
+    );
+    // The round was recorded from the events, and the next one planned.
+    let (_, session) = server.get(&format!("/api/sessions/{id}")).await;
+    assert_eq!(session["round"], 2);
+    let times = session["history"][0]["times"].as_array().unwrap();
+    for time in times {
+        let job = time["job"].as_str().unwrap();
+        let at = |what: &str| {
+            posted
+                .iter()
+                .find(|e| e["job"] == job && e["event"] == what)
+                .unwrap()["at"]
+                .as_f64()
+                .unwrap()
+        };
+        assert_eq!(
+            time["duration"].as_f64().unwrap(),
+            at("finish") - at("start"),
+            "{job}"
+        );
+        assert_eq!(time["finish"].as_f64().unwrap(), at("finish"));
+        let planned = state["plan"]["agents"][time["agent"].as_str().unwrap()]
+            .as_array()
+            .unwrap();
+        assert!(
+            planned.contains(&json!(job)),
+            "{job} recorded by the agent who did it"
+        );
+    }
+    let (status, next) = server
+        .get(&format!("/api/sessions/{id}/rounds/2/live"))
+        .await;
+    assert_eq!(status, StatusCode::OK, "{next}");
+    assert_eq!(
+        (&next["started"], &next["round"]),
+        (&json!(false), &json!(2))
+    );
+    assert_eq!(next["plan"]["agents"], session["schedule"]["agents"]);
+    // Round 1 stays readable as it happened.
+    let (status, done) = server
+        .get(&format!("/api/sessions/{id}/rounds/1/live"))
+        .await;
+    assert_eq!((status, &done["recorded"]), (StatusCode::OK, &json!(true)));
+    server.stop().await;
+}
+
+/// Starts round 1 of session `id` a day ago.
+async fn live_session_started(server: &Server, id: i64) -> (StatusCode, Value) {
+    server
+        .post(
+            &format!("/api/sessions/{id}/rounds/1/start"),
+            &json!({"ago": 86400}),
+        )
+        .await
+}
+
+async fn every_bad_event_is_refused_and_a_repeated_one_applied_once(db: Db) {
+    let server = Server::start(&db, Config::default()).await;
+    let view = server.create_searching("bad", "exploit", 2, 30).await;
+    let id = id_of(&view);
+    let events = format!("/api/sessions/{id}/rounds/1/events");
+    let live = format!("/api/sessions/{id}/rounds/1/live");
+    let fetch = view["schedule"]["agents"]["sawyer"][0]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let start = json!({"id": "s1", "job": fetch, "event": "start", "at": 10.0});
+    let (status, body) = server.post(&events, &start).await;
+    assert_eq!(status, StatusCode::CONFLICT, "not started: {body}");
+    assert!(
+        body["error"].as_str().unwrap().contains("has not started"),
+        "{body}"
+    );
+    let (status, body) = server
+        .post(
+            &format!("/api/sessions/{id}/rounds/1/start"),
+            &json!({"ago": -1}),
+        )
+        .await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
+    let (status, _) = live_session_started(&server, id).await;
+    assert_eq!(status, StatusCode::OK);
+    let (status, first) = server.post(&events, &start).await;
+    assert_eq!(status, StatusCode::OK, "{first}");
+    // The same id again is the same event: the state, unchanged.
+    let (status, again) = server.post(&events, &start).await;
+    assert_eq!(
+        (status, happened(&again)),
+        (StatusCode::OK, happened(&first))
+    );
+    let (_, before) = server.get(&live).await;
+    let build = predecessors_of("build-car#1")[0].clone();
+    let cases = [
+        (
+            json!({"id": "s1", "job": fetch, "event": "finish", "at": 20.0}),
+            StatusCode::CONFLICT,
+            "already the start",
+        ),
+        (
+            json!({"id": "x", "job": "build-ship#1", "event": "start", "at": 20.0}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "no job `build-ship#1`",
+        ),
+        (
+            json!({"id": "x", "job": fetch, "event": "start", "at": 20.0}),
+            StatusCode::CONFLICT,
+            "already started",
+        ),
+        (
+            json!({"id": "x", "job": "build-car#1", "event": "finish", "at": 20.0}),
+            StatusCode::CONFLICT,
+            "has not started",
+        ),
+        (
+            json!({"id": "x", "job": fetch, "event": "finish", "at": 5.0}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "events come in order",
+        ),
+        (
+            json!({"id": "x", "job": fetch, "event": "finish", "at": 1e9}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "in the future",
+        ),
+        (
+            json!({"id": "x", "job": fetch, "event": "finish", "at": -3}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "before the round started",
+        ),
+        (
+            json!({"id": "x", "job": "build-car#1", "event": "start", "at": 20.0, "agent": "sam"}),
+            StatusCode::CONFLICT,
+            &format!("`{build}` must finish first"),
+        ),
+        (
+            json!({"id": "x", "job": "build-car#1", "event": "start", "at": 20.0, "agent": "robin"}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "no agent `robin`",
+        ),
+        (
+            json!({"id": "", "job": fetch, "event": "finish", "at": 20.0}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "must not be empty",
+        ),
+        (
+            json!({"id": "x", "job": fetch, "event": "stop"}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "event.event: unknown variant",
+        ),
+        (
+            json!({"id": "x", "job": fetch, "event": "finish", "when": 3}),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "unknown field `when`",
+        ),
+    ];
+    for (event, expected, message) in cases {
+        let (status, body) = server.post(&events, &event).await;
+        assert_eq!(status, expected, "{event}: {body}");
+        assert!(
+            body["error"].as_str().unwrap().contains(message),
+            "{event}: {body}"
+        );
+    }
+    let (status, body) = server.post_text(&events, "{\"id\": ".into()).await;
+    assert_eq!(status, StatusCode::BAD_REQUEST, "{body}");
+    let (status, body) = server
+        .post(&format!("/api/sessions/{id}/rounds/2/events"), &start)
+        .await;
+    assert_eq!(status, StatusCode::NOT_FOUND, "{body}");
+    let (_, after) = server.get(&live).await;
+    assert_eq!(
+        happened(&after),
+        happened(&before),
+        "bad events changed nothing"
+    );
+    assert_eq!(after["plan"], before["plan"]);
+    server.stop().await;
+}
+
+/// Reads Server-Sent Events' `data:` lines from a streaming response.
+struct Events {
+    response: reqwest::Response,
+    buffer: String,
+}
+
+impl Events {
+    async fn next(&mut self) -> Value {
+        loop {
+            if let Some(end) = self.buffer.find("\n\n") {
+                let block: String = self.buffer.drain(..end + 2).collect();
+                let data: String = block
+                    .lines()
+                    .filter_map(|l| l.strip_prefix("data:"))
+                    .map(str::trim_start)
+                    .collect();
+                if !data.is_empty() {
+                    return serde_json::from_str(&data).unwrap();
+                }
+                continue;
+            }
+            let chunk = self
+                .response
+                .chunk()
+                .await
+                .unwrap()
+                .expect("the stream stays open");
+            self.buffer.push_str(std::str::from_utf8(&chunk).unwrap());
+        }
+    }
+}
+
+async fn the_stream_delivers_each_new_state_within_a_second(db: Db) {
+    let server = Server::start(&db, Config::default()).await;
+    let view = server.create_searching("stream", "exploit", 2, 30).await;
+    let id = id_of(&view);
+    let response = server
+        .client
+        .get(server.url(&format!("/api/sessions/{id}/live/stream")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    assert_eq!(response.headers()["content-type"], "text/event-stream");
+    let mut stream = Events {
+        response,
+        buffer: String::new(),
+    };
+    let current = stream.next().await;
+    assert_eq!(
+        (&current["started"], &current["round"]),
+        (&json!(false), &json!(1))
+    );
+    let second = std::time::Duration::from_secs(1);
+    let (_, started) = live_session_started(&server, id).await;
+    let streamed = tokio::time::timeout(second, stream.next())
+        .await
+        .expect("within a second");
+    assert_eq!(streamed, started);
+    let fetch = view["schedule"]["agents"]["sawyer"][0].clone();
+    let (_, after) = server
+        .post(
+            &format!("/api/sessions/{id}/rounds/1/events"),
+            &json!({"id": "1", "job": fetch, "event": "start", "at": 1.0}),
+        )
+        .await;
+    let streamed = tokio::time::timeout(second, stream.next())
+        .await
+        .expect("within a second");
+    assert_eq!(streamed["jobs"], after["jobs"]);
+    server.stop().await;
+}
+
+async fn a_restart_mid_round_resumes_the_live_round(db: Db) {
+    let server = Server::start(&db, Config::default()).await;
+    let (id, state) = live_session(&server).await;
+    let mut team = Team::default();
+    let state = play(&server, id, &mut team, state, 5).await;
+    server.stop().await;
+
+    let server = Server::start(&db, Config::default()).await;
+    let (status, got) = server
+        .get(&format!("/api/sessions/{id}/rounds/1/live"))
+        .await;
+    assert_eq!(status, StatusCode::OK, "{got}");
+    assert_eq!(happened(&got), happened(&state));
+    assert_eq!(got["plan"], state["plan"]);
+    // It goes on where it stopped, to the end.
+    let state = play(&server, id, &mut team, got, 100).await;
+    assert_eq!(state["recorded"], true);
+    let (_, session) = server.get(&format!("/api/sessions/{id}")).await;
+    assert_eq!(session["round"], 2);
     server.stop().await;
 }

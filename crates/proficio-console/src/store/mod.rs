@@ -154,6 +154,48 @@ impl SurveyAdded {
     }
 }
 
+/// A stored live round (`FORMAT.md`, "Live rounds"): the library's
+/// `LiveRound` document of one round of a session, and how many times it
+/// has been written (every write checks it, as sessions check `recorded`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StoredLive {
+    /// The session.
+    pub session: i64,
+    /// The round, from 1.
+    pub round: u32,
+    /// How many times it has been written (from 1).
+    pub version: u32,
+    /// The live round document (the library's JSON).
+    pub document: String,
+}
+
+/// A change of a live round to store in one transaction, with the change of
+/// its session that the same event made (a re-plan, the round recorded).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LiveWrite<'a> {
+    /// The session.
+    pub session: i64,
+    /// The round, from 1.
+    pub round: u32,
+    /// The stored version this change was made from (`None`: none was stored).
+    pub read: Option<u32>,
+    /// The new live round document.
+    pub document: &'a str,
+    /// The session's new document, when the event changed it.
+    pub session_document: Option<SessionWrite<'a>>,
+}
+
+/// A session's new document, written only if it still has `read` rounds recorded.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SessionWrite<'a> {
+    /// The recorded rounds of the document the change was made from.
+    pub read: u32,
+    /// The recorded rounds of the new document.
+    pub recorded: u32,
+    /// The new document.
+    pub document: &'a str,
+}
+
 /// A failure of the store itself (not of the input).
 #[derive(Debug, thiserror::Error)]
 #[error("store: {0}")]
@@ -189,6 +231,14 @@ pub trait Store: Send + Sync + 'static {
     /// The questionnaires of one session, or of all (by session, then in the
     /// order they were stored).
     fn surveys(&self, session: Option<i64>) -> Result<Vec<StoredSurvey>, StoreError>;
+    /// Round `round` of session `session` as a live round, if it was run live.
+    fn live_round(&self, session: i64, round: u32) -> Result<Option<StoredLive>, StoreError>;
+    /// Stores a live round's change, and its session's when it has one, in
+    /// one transaction: only if the live round is still the version it was
+    /// read at (or still absent) and the session still has the rounds
+    /// recorded that it was read with; otherwise nothing changes
+    /// ([`Update::Conflict`]).
+    fn write_live(&self, write: &LiveWrite<'_>) -> Result<Update, StoreError>;
 }
 
 /// The behaviour every backend must show, written once and run by each
@@ -289,6 +339,69 @@ pub(crate) mod contract {
         let got = store.get(1).unwrap().unwrap();
         assert_eq!(got.document, format!("{{\"by\":{winner}}}"));
         assert_eq!(got.recorded, 1);
+    }
+
+    /// A live round's change is stored with its session's, both or neither,
+    /// and only over the version it was made from.
+    pub fn live_rounds_change_with_their_session(store: &dyn Store) {
+        store.create(new_session("live")).unwrap();
+        assert_eq!(store.live_round(1, 1).unwrap(), None);
+        let first = LiveWrite {
+            session: 1,
+            round: 1,
+            read: None,
+            document: "{\"e\":1}",
+            session_document: None,
+        };
+        assert_eq!(store.write_live(&first).unwrap(), Update::Done);
+        assert_eq!(
+            store.write_live(&first).unwrap(),
+            Update::Conflict,
+            "created twice"
+        );
+        let missing = LiveWrite {
+            session: 9,
+            ..first
+        };
+        assert_eq!(store.write_live(&missing).unwrap(), Update::NotFound);
+        // A change whose session was recorded meanwhile changes neither.
+        store.update_if_recorded(1, 0, 1, "{\"r\":1}").unwrap();
+        let stale = LiveWrite {
+            read: Some(1),
+            document: "{\"e\":2}",
+            session_document: Some(SessionWrite {
+                read: 0,
+                recorded: 1,
+                document: "{\"r\":\"stale\"}",
+            }),
+            ..first
+        };
+        assert_eq!(store.write_live(&stale).unwrap(), Update::Conflict);
+        let live = store.live_round(1, 1).unwrap().unwrap();
+        assert_eq!((live.version, live.document.as_str()), (1, "{\"e\":1}"));
+        assert_eq!(store.get(1).unwrap().unwrap().document, "{\"r\":1}");
+        let fresh = LiveWrite {
+            session_document: Some(SessionWrite {
+                read: 1,
+                recorded: 2,
+                document: "{\"r\":2}",
+            }),
+            ..stale
+        };
+        assert_eq!(store.write_live(&fresh).unwrap(), Update::Done);
+        let live = store.live_round(1, 1).unwrap().unwrap();
+        assert_eq!((live.version, live.document.as_str()), (2, "{\"e\":2}"));
+        let session = store.get(1).unwrap().unwrap();
+        assert_eq!(
+            (session.recorded, session.document.as_str()),
+            (2, "{\"r\":2}")
+        );
+        assert_eq!(
+            store.write_live(&fresh).unwrap(),
+            Update::Conflict,
+            "version 1 is gone"
+        );
+        assert_eq!(store.live_round(1, 2).unwrap(), None);
     }
 
     /// What one store wrote, the next one opened on the same database reads.

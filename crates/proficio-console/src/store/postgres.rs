@@ -19,7 +19,10 @@ use std::time::Duration;
 
 use postgres::{Client, NoTls, Row, Transaction};
 
-use super::{NewSession, Store, StoreError, StoredSession, StoredSurvey, SurveyAdded, Update};
+use super::{
+    LiveWrite, NewSession, Store, StoreError, StoredLive, StoredSession, StoredSurvey, SurveyAdded,
+    Update,
+};
 
 impl From<postgres::Error> for StoreError {
     fn from(e: postgres::Error) -> Self {
@@ -72,6 +75,14 @@ const MIGRATIONS: &[&str] = &[
         answers TEXT NOT NULL,
         created TIMESTAMPTZ NOT NULL DEFAULT now(),
         UNIQUE (session, person)
+    );",
+    "CREATE TABLE live_rounds (
+        session BIGINT NOT NULL REFERENCES sessions (id),
+        round INTEGER NOT NULL,
+        version INTEGER NOT NULL,
+        document TEXT NOT NULL,
+        updated TIMESTAMPTZ NOT NULL DEFAULT now(),
+        PRIMARY KEY (session, round)
     );",
 ];
 
@@ -328,6 +339,73 @@ impl Store for PostgresStore {
                 })
             })
             .collect()
+    }
+
+    fn live_round(&self, session: i64, round: u32) -> Result<Option<StoredLive>, StoreError> {
+        let mut client = self.pool.get()?;
+        let row = client.query_opt(
+            "SELECT version, document FROM live_rounds WHERE session = $1 AND round = $2",
+            &[&session, &int(round)?],
+        )?;
+        row.map(|row| {
+            Ok(StoredLive {
+                session,
+                round,
+                version: count(row.try_get(0)?, "version")?,
+                document: row.try_get(1)?,
+            })
+        })
+        .transpose()
+    }
+
+    fn write_live(&self, write: &LiveWrite<'_>) -> Result<Update, StoreError> {
+        let mut client = self.pool.get()?;
+        let mut tx = client.transaction()?;
+        if !session_exists(&mut tx, write.session)? {
+            return Ok(Update::NotFound);
+        }
+        let round = int(write.round)?;
+        // As for sessions: under READ COMMITTED a second writer of the same
+        // version waits for the first's row lock, then finds the version
+        // moved on. Dropping the transaction uncommitted rolls it all back.
+        let changed = match write.read {
+            None => tx.execute(
+                "INSERT INTO live_rounds (session, round, version, document)
+                 VALUES ($1, $2, 1, $3) ON CONFLICT (session, round) DO NOTHING",
+                &[&write.session, &round, &write.document],
+            )?,
+            Some(read) => tx.execute(
+                "UPDATE live_rounds SET document = $1, version = $2, updated = now()
+                 WHERE session = $3 AND round = $4 AND version = $5",
+                &[
+                    &write.document,
+                    &int(read + 1)?,
+                    &write.session,
+                    &round,
+                    &int(read)?,
+                ],
+            )?,
+        };
+        if changed != 1 {
+            return Ok(Update::Conflict);
+        }
+        if let Some(session) = write.session_document {
+            let changed = tx.execute(
+                "UPDATE sessions SET document = $1, recorded = $2, updated = now()
+                 WHERE id = $3 AND recorded = $4",
+                &[
+                    &session.document,
+                    &int(session.recorded)?,
+                    &write.session,
+                    &int(session.read)?,
+                ],
+            )?;
+            if changed != 1 {
+                return Ok(Update::Conflict);
+            }
+        }
+        tx.commit()?;
+        Ok(Update::Done)
     }
 }
 
@@ -700,6 +778,14 @@ mod tests {
     }
 
     #[test]
+    fn contract_live_rounds_change_with_their_session() {
+        on_a_fresh_store(
+            "contract_live_rounds_change_with_their_session",
+            super::super::contract::live_rounds_change_with_their_session,
+        );
+    }
+
+    #[test]
     fn reopening_keeps_sessions_and_refuses_a_newer_schema() {
         let Some(db) =
             ScratchDatabase::for_test("reopening_keeps_sessions_and_refuses_a_newer_schema")
@@ -721,7 +807,7 @@ mod tests {
         drop(client);
         let message = PostgresStore::open(db.url()).err().expect("refused").0;
         assert!(
-            message.contains("the database has schema version 99; this proficio knows up to 2"),
+            message.contains("the database has schema version 99; this proficio knows up to 3"),
             "{message}"
         );
     }
@@ -746,7 +832,7 @@ mod tests {
             .query("SELECT version FROM proficio_schema ORDER BY version", &[])
             .unwrap();
         let versions: Vec<i32> = rows.iter().map(|r| r.get(0)).collect();
-        assert_eq!(versions, [1, 2]);
+        assert_eq!(versions, [1, 2, 3]);
     }
 
     #[test]

@@ -6,7 +6,10 @@ use std::sync::Mutex;
 
 use rusqlite::{Connection, OptionalExtension, Transaction, params};
 
-use super::{NewSession, Store, StoreError, StoredSession, StoredSurvey, SurveyAdded, Update};
+use super::{
+    LiveWrite, NewSession, Store, StoreError, StoredLive, StoredSession, StoredSurvey, SurveyAdded,
+    Update,
+};
 
 impl From<rusqlite::Error> for StoreError {
     fn from(e: rusqlite::Error) -> Self {
@@ -35,6 +38,14 @@ const MIGRATIONS: &[&str] = &[
         answers TEXT NOT NULL,
         created TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
         UNIQUE (session, person)
+    );",
+    "CREATE TABLE live_rounds (
+        session INTEGER NOT NULL REFERENCES sessions (id),
+        round INTEGER NOT NULL,
+        version INTEGER NOT NULL,
+        document TEXT NOT NULL,
+        updated TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
+        PRIMARY KEY (session, round)
     );",
 ];
 
@@ -198,6 +209,67 @@ impl Store for SqliteStore {
         })?;
         Ok(rows.collect::<Result<_, _>>()?)
     }
+
+    fn live_round(&self, session: i64, round: u32) -> Result<Option<StoredLive>, StoreError> {
+        let connection = self.connection();
+        let mut statement = connection.prepare_cached(
+            "SELECT version, document FROM live_rounds WHERE session = ?1 AND round = ?2",
+        )?;
+        Ok(statement
+            .query_row(params![session, round], |row| {
+                Ok(StoredLive {
+                    session,
+                    round,
+                    version: row.get(0)?,
+                    document: row.get(1)?,
+                })
+            })
+            .optional()?)
+    }
+
+    fn write_live(&self, write: &LiveWrite<'_>) -> Result<Update, StoreError> {
+        let mut connection = self.connection();
+        let tx = connection.transaction()?;
+        if !session_exists(&tx, write.session)? {
+            return Ok(Update::NotFound);
+        }
+        // Dropping the transaction without a commit rolls back whatever of
+        // the change was written before a conflict.
+        let changed = match write.read {
+            None => tx.execute(
+                "INSERT INTO live_rounds (session, round, version, document)
+                 VALUES (?1, ?2, 1, ?3) ON CONFLICT (session, round) DO NOTHING",
+                params![write.session, write.round, write.document],
+            )?,
+            Some(read) => tx.execute(
+                "UPDATE live_rounds SET document = ?1, version = ?2,
+                     updated = strftime('%Y-%m-%dT%H:%M:%fZ', 'now')
+                 WHERE session = ?3 AND round = ?4 AND version = ?5",
+                params![write.document, read + 1, write.session, write.round, read],
+            )?,
+        };
+        if changed != 1 {
+            return Ok(Update::Conflict);
+        }
+        if let Some(session) = write.session_document {
+            let changed = tx.execute(
+                "UPDATE sessions SET document = ?1, recorded = ?2,
+                     updated = strftime('%Y-%m-%dT%H:%M:%fZ', 'now')
+                 WHERE id = ?3 AND recorded = ?4",
+                params![
+                    session.document,
+                    session.recorded,
+                    write.session,
+                    session.read
+                ],
+            )?;
+            if changed != 1 {
+                return Ok(Update::Conflict);
+            }
+        }
+        tx.commit()?;
+        Ok(Update::Done)
+    }
 }
 
 #[cfg(test)]
@@ -231,6 +303,11 @@ mod tests {
     }
 
     #[test]
+    fn contract_live_rounds_change_with_their_session() {
+        on_a_fresh_store(contract::live_rounds_change_with_their_session);
+    }
+
+    #[test]
     fn reopening_keeps_sessions_and_refuses_a_newer_schema() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.db");
@@ -250,7 +327,7 @@ mod tests {
         drop(connection);
         let message = SqliteStore::open(&path).err().expect("refused").0;
         assert!(
-            message.contains("the database has schema version 99; this proficio knows up to 2"),
+            message.contains("the database has schema version 99; this proficio knows up to 3"),
             "{message}"
         );
     }

@@ -45,6 +45,14 @@ impl Gantt {
     /// The chart as an SVG element: exactly one `rect` per bar, so that a
     /// page's jobs can be counted on it.
     pub fn svg(&self) -> String {
+        self.svg_at(None)
+    }
+
+    /// The chart with, when `now` is given, a vertical "now" line across the
+    /// lanes at that time (a `line` of class `now`, carrying the axis's
+    /// `data-left`, `data-width` and `data-span` so that a page's script can
+    /// move it as time passes).
+    pub fn svg_at(&self, now: Option<f64>) -> String {
         let (lane, top, right) = (44.0, 8.0, 28.0);
         let left = label_margin(self.lanes.iter().map(|l| l.name.as_str()), 16.0);
         let w = self.width;
@@ -119,6 +127,16 @@ impl Gantt {
                 );
             }
         }
+        if let Some(now) = now.filter(|t| t.is_finite()) {
+            let _ = write!(
+                svg,
+                "<line class=\"now\" x1=\"{px:.1}\" y1=\"{:.1}\" x2=\"{px:.1}\" y2=\"{bottom_of_lanes:.1}\" \
+                 stroke=\"#c62828\" stroke-width=\"2\" data-left=\"{left:.1}\" data-width=\"{plot_w:.1}\" \
+                 data-span=\"{span}\"><title>now: {now:.0} s</title></line>",
+                top - 4.0,
+                px = x(now),
+            );
+        }
         svg.push_str("</svg>");
         svg
     }
@@ -140,6 +158,31 @@ mod tests {
                 tooltip: format!("{label}, the job"),
             })
             .collect()
+    }
+
+    #[test]
+    fn a_now_line_is_drawn_where_asked_and_only_then() {
+        let gantt = Gantt {
+            title: "live".into(),
+            lanes: vec![Lane {
+                name: "alex".into(),
+                bars: bars(&[(0.0, 100.0, "a")]),
+            }],
+            horizon: 200.0,
+            unit: "s".into(),
+            width: 400.0,
+        };
+        assert!(!gantt.svg().contains("class=\"now\""));
+        let svg = gantt.svg_at(Some(100.0));
+        assert_well_formed(&svg);
+        let line = &svg[svg.find("class=\"now\"").unwrap()..];
+        let x = |attr: &str| -> f64 {
+            let rest = &line[line.find(attr).unwrap() + attr.len() + 2..];
+            rest[..rest.find('"').unwrap()].parse().unwrap()
+        };
+        // Half way along the axis: from its left end, half its width.
+        assert!((x("x1") - (x("data-left") + x("data-width") / 2.0)).abs() < 0.1);
+        assert!(line.contains("now: 100 s"));
     }
 
     #[test]

@@ -543,10 +543,8 @@ impl LiveRound {
         request: &EventRequest,
         now: f64,
     ) -> Result<Applied, LiveError> {
-        self.check_open(session)?;
-        if !self.started {
-            return Err(LiveError::NotStarted { round: self.round });
-        }
+        // A retry is answered before anything else: the event that completed
+        // the round may be retried after the round was recorded.
         if let Some(seen) = self.events.iter().find(|e| e.id == request.id) {
             let same = seen.job == request.job
                 && seen.event == request.event
@@ -560,6 +558,10 @@ impl LiveRound {
                     event: seen.event.as_str(),
                 })
             };
+        }
+        self.check_open(session)?;
+        if !self.started {
+            return Err(LiveError::NotStarted { round: self.round });
         }
         check_id(&request.id)?;
         let problem = session.problem();

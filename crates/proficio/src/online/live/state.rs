@@ -34,6 +34,8 @@ pub enum JobState {
 pub struct LiveJob {
     /// The job's id.
     pub job: String,
+    /// Its task.
+    pub task: String,
     /// The agent doing it (or planned to).
     pub agent: String,
     /// Where it stands.
@@ -227,6 +229,7 @@ impl LiveRound {
                 };
                 jobs.push(LiveJob {
                     job: problem.job(job).name.clone(),
+                    task: problem.task(problem.job(job).task).name.clone(),
                     agent: problem.agents()[a].name.clone(),
                     state,
                     start: outlook.start[job.index()],

@@ -200,6 +200,14 @@ fn a_round_run_from_its_events_is_recorded_as_its_times_and_the_next_is_planned(
         assert_eq!(entry.duration, at(EventKind::Finish) - at(EventKind::Start));
         assert_eq!(entry.finish, Some(at(EventKind::Finish)));
     }
+    // The event that completed the round, retried after it was recorded, is
+    // a duplicate; any other event is refused.
+    let last = live.events().last().unwrap().clone();
+    let retry = event(&last.id, &last.job, last.event, last.at);
+    assert_eq!(
+        live.clone().apply(&mut recorded, &retry, 0.0).unwrap(),
+        Applied::Duplicate
+    );
     // Once recorded, the live round is no longer open and is shown as it happened.
     let done = live.state(&recorded, 0.0).unwrap();
     assert!(done.recorded);
