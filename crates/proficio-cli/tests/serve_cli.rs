@@ -1,6 +1,6 @@
 //! `proficio serve` as a process: the address check, the store's start-up
-//! errors, and a kill in the middle of a session followed by a restart on the
-//! same database, on SQLite and on PostgreSQL (a fresh database on the server
+//! errors, and a kill in the middle of a session (and of a live round)
+//! followed by a restart on the same database, on SQLite and on PostgreSQL (a fresh database on the server
 //! of `PROFICIO_TEST_POSTGRES`; skipped without it unless
 //! `PROFICIO_REQUIRE_POSTGRES` is set).
 
@@ -100,6 +100,41 @@ fn killed_and_restarted(db: &str) {
     let (status, third) = request(&addr, "POST", path, Some(&times(&got)));
     assert_eq!(status, 200, "{third}");
     assert_eq!(third["round"], 3);
+    // Round 3 runs live: killed after its first event, restarted, resumed.
+    let (status, started) = request(
+        &addr,
+        "POST",
+        "/api/sessions/1/rounds/3/start",
+        Some(&json!({"ago": 3600})),
+    );
+    assert_eq!(status, 200, "{started}");
+    let fetch = third["schedule"]["agents"]["sawyer"][0].clone();
+    let events = "/api/sessions/1/rounds/3/events";
+    let first = json!({"id": "k1", "job": fetch, "event": "start", "at": 1.0});
+    let (status, live) = request(&addr, "POST", events, Some(&first));
+    assert_eq!(status, 200, "{live}");
+    server.kill().unwrap();
+    server.wait().unwrap();
+
+    let (mut server, addr) = start(db);
+    let (status, got) = request(&addr, "GET", "/api/sessions/1/rounds/3/live", None);
+    assert_eq!(status, 200, "{got}");
+    assert_eq!(got["plan"], live["plan"]);
+    let job = got["jobs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|j| j["job"] == fetch)
+        .unwrap();
+    assert_eq!(
+        (&job["state"], &job["start"]),
+        (&json!("started"), &json!(1.0))
+    );
+    let (status, again) = request(&addr, "POST", events, Some(&first));
+    assert_eq!(status, 200, "a retried event is applied once: {again}");
+    let finish = json!({"id": "k2", "job": fetch, "event": "finish", "at": 21.0});
+    let (status, done) = request(&addr, "POST", events, Some(&finish));
+    assert_eq!(status, 200, "{done}");
     server.kill().unwrap();
     server.wait().unwrap();
 }

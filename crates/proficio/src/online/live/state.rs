@@ -233,7 +233,13 @@ impl LiveRound {
                     agent: problem.agents()[a].name.clone(),
                     state,
                     start: outlook.start[job.index()],
-                    finish: outlook.finish[job.index()],
+                    // A job running past its `max` is still running: its
+                    // finish is expected no earlier than now.
+                    finish: if state == JobState::Started {
+                        outlook.finish[job.index()].max(now)
+                    } else {
+                        outlook.finish[job.index()]
+                    },
                 });
             }
         }

@@ -378,101 +378,71 @@ fn every_bad_event_is_refused_and_changes_nothing() {
         agent: Some(agent.into()),
         ..request
     };
-    let cases: Vec<(EventRequest, f64, &str)> = vec![
-        (
-            event("", &unfetched, EventKind::Start, 120.0),
-            120.0,
-            "BadId",
-        ),
-        (
-            event("x\n", &unfetched, EventKind::Start, 120.0),
-            120.0,
-            "BadId",
-        ),
+    let cases: Vec<(EventRequest, &str)> = vec![
+        (event("", &unfetched, EventKind::Start, 120.0), "BadId"),
+        (event("x\n", &unfetched, EventKind::Start, 120.0), "BadId"),
         (
             event("x", "build-ship#1", EventKind::Start, 120.0),
-            120.0,
             "UnknownJob",
         ),
         (
             with_agent("robin", event("x", &unfetched, EventKind::Start, 120.0)),
-            120.0,
             "UnknownAgent",
         ),
         (
             with_agent("alex", event("x", &unfetched, EventKind::Start, 120.0)),
-            120.0,
             "Unskilled",
         ),
         (
             event("x", &unfetched, EventKind::Start, f64::NAN),
-            120.0,
             "NotFinite",
         ),
         (
             event("x", &unfetched, EventKind::Start, f64::INFINITY),
-            120.0,
             "NotFinite",
         ),
         (
             event("x", &unfetched, EventKind::Start, -1.0),
-            120.0,
             "BeforeRoundStart",
         ),
         (
             event("x", &unfetched, EventKind::Start, 105.0),
-            120.0,
             "OutOfOrder",
         ),
-        (
-            event("x", &unfetched, EventKind::Start, 130.0),
-            120.0,
-            "InFuture",
-        ),
+        (event("x", &unfetched, EventKind::Start, 130.0), "InFuture"),
         (
             event("x", &fetch_car, EventKind::Start, 120.0),
-            120.0,
             "AlreadyStarted",
         ),
-        (
-            event("x", &unfetched, EventKind::Start, 120.0),
-            120.0,
-            "AgentBusy",
-        ),
+        (event("x", &unfetched, EventKind::Start, 120.0), "AgentBusy"),
         (
             event("x", &unfetched, EventKind::Finish, 120.0),
-            120.0,
             "FinishBeforeStart",
         ),
         (
             event("x", &fetch_car, EventKind::Finish, 120.0),
-            120.0,
             "AlreadyFinished",
         ),
         (
             event("x", &running, EventKind::Finish, 115.0),
-            120.0,
             "FinishNotAfterStart",
         ),
         (
             with_agent("sam", event("x", &waiting_build, EventKind::Start, 120.0)),
-            120.0,
             "PredecessorRunning",
         ),
         (
             event("x", "build-car#1", EventKind::Start, 120.0),
-            120.0,
             "AlreadyStarted",
         ),
         (
             with_agent("alex", event("x", &sams_first, EventKind::Start, 120.0)),
-            120.0,
             "AlreadyStarted",
         ),
     ];
     let before = (live.to_json(), session.to_json());
-    for (request, now, class) in cases {
-        let error = live.apply(&mut session, &request, now).unwrap_err();
+    for (request, class) in cases {
+        let error = live.apply(&mut session, &request, 120.0).unwrap_err();
         assert!(
             format!("{error:?}").starts_with(class),
             "{request:?}: {error:?}, expected {class}"
