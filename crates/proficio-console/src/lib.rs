@@ -11,6 +11,7 @@
 
 pub mod api;
 pub mod auth;
+pub mod live;
 pub mod openapi;
 pub mod pages;
 pub mod schemas;
@@ -80,6 +81,7 @@ pub fn app(store: Arc<dyn Store>, config: Config) -> Router {
     api::routes()
         .route("/api/openapi.json", axum::routing::get(openapi::document))
         .merge(pages::routes())
+        .merge(live::routes())
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
             auth::guard,

@@ -6,6 +6,7 @@
 //! only markup let through as it is is the charts' SVG (drawn, and escaped,
 //! by `proficio_lab::chart`) and the style sheet.
 
+pub mod live;
 pub mod login;
 pub mod summary;
 
@@ -395,6 +396,8 @@ fn session_html(
             a href="/" { "Sessions" }
             " · "
             a href={ "/sessions/" (id) "/summary" } { "Summary" }
+            " · "
+            a href={ "/sessions/" (id) "/live" } { "Live round" }
         }
         h1 { (title) }
         p {
