@@ -5,7 +5,7 @@
 //! (and its schedule) and changes one thing, so that the message under test is
 //! the only thing wrong with the file.
 
-mod common;
+use crate::common;
 
 use std::io::{Read, Write};
 use std::path::PathBuf;

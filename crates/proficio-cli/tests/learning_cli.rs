@@ -2,7 +2,7 @@
 //! `proficio experiment learning`: outputs, exit statuses, and messages that
 //! name the file, the place in it and the problem.
 
-mod common;
+use crate::common;
 
 use common::{describe, example, fails, run_in as proficio, write};
 use serde_json::{Value, json};

@@ -1,7 +1,7 @@
 //! `proficio simulate` and `proficio session`: a whole session through the
 //! command line, and bad rounds of times refused without touching the file.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Output;

@@ -1,6 +1,6 @@
 //! `proficio solve` through the real binary.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Output;

@@ -6,7 +6,7 @@
 //! sessions of each of two strategies (two people and a robot, three rounds),
 //! not recorded data.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Output, Stdio};

@@ -9,7 +9,7 @@
 //! percent"). Quantile errors and the paper bound's conservatism are printed
 //! (`cargo test --test clark_paper -- --nocapture`).
 
-mod common;
+use crate::common;
 
 use common::{compile, generated_problem, quantile_at};
 use proficio::evaluation::Estimate;

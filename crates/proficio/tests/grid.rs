@@ -6,7 +6,7 @@
 //! probabilities, `sqrt(p (1 - p) / n) / density` for quantiles, the density
 //! estimated from the sample). Every seed is fixed; no tolerance is tuned to one.
 
-mod common;
+use crate::common;
 
 use common::{
     ann_and_bob, compile, generated_problem, max_of_two_normals, people_and_robot, quantile_at,

@@ -6,7 +6,7 @@
 
 use std::f64::consts::PI;
 
-mod common;
+use crate::common;
 
 use common::{ann_and_bob, compile, max_of_two_normals, weld_glue_chain};
 use proficio::evaluation::evaluate_montecarlo;

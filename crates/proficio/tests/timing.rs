@@ -14,7 +14,7 @@
 //!
 //! (bob has already done one weld, p = 0, so his first weld in a list is p = 1.)
 
-mod common;
+use crate::common;
 
 use common::{compile, people_and_robot};
 use proficio::evaluation::evaluate_mean;
