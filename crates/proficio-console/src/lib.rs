@@ -81,7 +81,7 @@ pub fn app(store: Arc<dyn Store>, config: Config) -> Router {
     api::routes()
         .route("/api/openapi.json", axum::routing::get(openapi::document))
         .merge(pages::routes())
-        .merge(live::routes())
+        .merge(live::routes(pages::live::routes()))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
             auth::guard,

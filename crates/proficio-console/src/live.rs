@@ -50,14 +50,16 @@ const KEEP_ALIVE: Duration = Duration::from_secs(15);
 /// intermediate states).
 const STREAM_BUFFER: usize = 64;
 
-/// The live routes (API and page forms), each with the server's [`Hub`].
-pub fn routes() -> Router<AppState> {
+/// The live routes of the API and `pages`, the live page's routes
+/// ([`crate::pages::live::routes`], given by the caller so that this module
+/// need not import the page that imports it), each with the server's [`Hub`].
+pub fn routes(pages: Router<AppState>) -> Router<AppState> {
     Router::new()
         .route("/api/sessions/{id}/rounds/{n}/start", post(start_json))
         .route("/api/sessions/{id}/rounds/{n}/events", post(event_json))
         .route("/api/sessions/{id}/rounds/{n}/live", get(live_json))
         .route("/api/sessions/{id}/live/stream", get(stream_states))
-        .merge(crate::pages::live::routes())
+        .merge(pages)
         .layer(Extension(Arc::new(Hub::default())))
 }
 
