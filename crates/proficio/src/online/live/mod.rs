@@ -29,7 +29,7 @@
 //!   given what has happened, the deadlines' miss probabilities and shares,
 //!   the expected end.
 //!
-//! When an event calls for a re-plan ([`LiveRound::decide`], cheap): when a
+//! When an event calls for a re-plan (`LiveRound::decide`, cheap): when a
 //! job finished far from its expected duration (by more than
 //! [`FAR_SDS`] standard deviations and more than [`FAR_SHARE`] of the
 //! expectation), when a job was started by another agent than planned, or
