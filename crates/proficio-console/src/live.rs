@@ -97,12 +97,13 @@ impl Hub {
 }
 
 /// A live state as the API answers it: the session's id and the library's state.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct LiveView {
     /// The session.
     pub session: i64,
     /// The round's state.
     #[serde(flatten)]
+    #[schema(value_type = crate::schemas::LiveState)]
     pub state: LiveState,
 }
 
@@ -261,11 +262,12 @@ pub const MAX_AGO: f64 = 86_400.0;
 
 /// The body of `POST .../start`, optional: the round started `ago` seconds
 /// before the request (default 0), for a round whose Start was pressed late.
-#[derive(Clone, Copy, Debug, Default, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StartRequest {
     /// Seconds before now that the round started (0 to a day).
     #[serde(default)]
+    #[schema(minimum = 0, maximum = 86400, default = 0)]
     pub ago: f64,
 }
 
@@ -378,7 +380,14 @@ pub fn round_path(
     Ok((id, round))
 }
 
-async fn start_json(
+/// Starts the open round's clock, `ago` seconds before now (a second start
+/// changes nothing), and answers its live state.
+#[utoipa::path(post, path = "/api/sessions/{id}/rounds/{n}/start",
+    params(("id" = i64, Path, description = "The session's id, from 1"), ("n" = u32, Path, description = "The round, from 1: the open one")),
+    request_body(content = Option<StartRequest>, content_type = "application/json",
+        description = "Optional (an empty body starts the clock now)"),
+    responses((status = 200, description = "The round's live state", body = LiveView), (status = 400, response = crate::ErrorBody), (status = 401, response = crate::ErrorBody), (status = 404, description = "No such session, or a round that is neither open nor was run live", body = crate::ErrorBody), (status = 409, description = "The round is not open any more (recorded)", body = crate::ErrorBody), (status = 413, response = crate::ErrorBody), (status = 422, response = crate::ErrorBody)))]
+pub(crate) async fn start_json(
     State(state): State<AppState>,
     Extension(hub): Extension<Arc<Hub>>,
     headers: HeaderMap,
@@ -392,7 +401,14 @@ async fn start_json(
     Ok(axum::Json(view).into_response())
 }
 
-async fn event_json(
+/// Applies one event of the live round (re-planning the remaining jobs when
+/// it calls for it, recording the round when it is the last finish) and
+/// answers the round's live state. The same `id` again is the same event.
+#[utoipa::path(post, path = "/api/sessions/{id}/rounds/{n}/events",
+    params(("id" = i64, Path, description = "The session's id, from 1"), ("n" = u32, Path, description = "The round, from 1: the open one")),
+    request_body(content = crate::schemas::EventRequest, content_type = "application/json"),
+    responses((status = 200, description = "The round's live state after the event", body = LiveView), (status = 400, response = crate::ErrorBody), (status = 401, response = crate::ErrorBody), (status = 404, description = "No such session, or a round that is neither open nor was run live", body = crate::ErrorBody), (status = 409, description = "The event conflicts with the round as it stands (not started, a job already started or finished, a predecessor running, a busy agent, an id used for another event)", body = crate::ErrorBody), (status = 413, response = crate::ErrorBody), (status = 422, description = "A malformed event (unknown job or agent, a time out of order or in the future, ...)", body = crate::ErrorBody)))]
+pub(crate) async fn event_json(
     State(state): State<AppState>,
     Extension(hub): Extension<Arc<Hub>>,
     headers: HeaderMap,
@@ -406,7 +422,11 @@ async fn event_json(
     Ok(axum::Json(view).into_response())
 }
 
-async fn live_json(
+/// The live state of round `n`: the open one, or one that ran live.
+#[utoipa::path(get, path = "/api/sessions/{id}/rounds/{n}/live",
+    params(("id" = i64, Path, description = "The session's id, from 1"), ("n" = u32, Path, description = "The round, from 1")),
+    responses((status = 200, description = "The round's live state", body = LiveView), (status = 401, response = crate::ErrorBody), (status = 404, description = "No such session, or a round that is neither open nor was run live", body = crate::ErrorBody)))]
+pub(crate) async fn live_json(
     State(state): State<AppState>,
     path: Result<Path<(String, String)>, PathRejection>,
 ) -> Result<Response, ApiError> {
@@ -415,10 +435,15 @@ async fn live_json(
     Ok(axum::Json(view).into_response())
 }
 
-/// `GET /api/sessions/{id}/live/stream`: the current round's state, then
-/// every new state this server stores, as Server-Sent Events (one JSON
-/// state per `data:` line), with a keep-alive comment every 15 s.
-async fn stream_states(
+/// The current round's live state, then every new state this server
+/// stores, as Server-Sent Events (one JSON state per `data:` line), with a
+/// keep-alive comment every 15 s.
+#[utoipa::path(get, path = "/api/sessions/{id}/live/stream",
+    params(("id" = i64, Path, description = "The session's id, from 1")),
+    responses((status = 200, description = "Server-Sent Events: one `data:` line per state, each a `LiveView` as JSON \
+        (the current round's first, then every new one this server stores: a recorded round's last, then the next round's), \
+        and a comment line every 15 s", content_type = "text/event-stream", body = String), (status = 401, response = crate::ErrorBody), (status = 404, response = crate::ErrorBody)))]
+pub(crate) async fn stream_states(
     State(state): State<AppState>,
     Extension(hub): Extension<Arc<Hub>>,
     path: Result<Path<String>, PathRejection>,

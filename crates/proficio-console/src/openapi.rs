@@ -1,7 +1,7 @@
 //! The OpenAPI document of the JSON API (`GET /api/openapi.json`), generated
 //! by utoipa from the handlers' `#[utoipa::path]` attributes and the
-//! `ToSchema` types of [`crate::api`] (with [`crate::schemas`] for the
-//! library's formats); this module owns the document's frame (title, the
+//! `ToSchema` types of [`crate::api`] and [`crate::live`] (with
+//! [`crate::schemas`] for the library's formats); this module owns the document's frame (title, the
 //! optional bearer token) and the list of described handlers.
 //!
 //! It serves the document itself ([`document`], routed by [`crate::app`], so
@@ -17,7 +17,7 @@ use axum::response::{IntoResponse, Response};
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityRequirement, SecurityScheme};
 use utoipa::{Modify, OpenApi};
 
-use crate::api;
+use crate::{api, live};
 
 /// The API's description.
 #[derive(OpenApi)]
@@ -43,6 +43,10 @@ use crate::api;
         api::submit_survey_json,
         api::export_session_surveys,
         api::export_all_surveys,
+        live::start_json,
+        live::event_json,
+        live::live_json,
+        live::stream_states,
     ),
     components(responses(crate::ErrorBody)),
     modifiers(&BearerToken)

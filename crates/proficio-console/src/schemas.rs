@@ -1,19 +1,21 @@
 //! The schemas of what the API carries that is not the console's own type:
 //! the library's file formats (FORMAT.md: a schedule, observations, what a
-//! round is expected to achieve, a questionnaire's scores) and the names and
-//! ranges the library fixes (the strategies, an answer). The API's types
-//! point at these with `#[schema(value_type = ...)]`, and [`crate::openapi`]
-//! puts them in the document.
+//! round is expected to achieve, a questionnaire's scores, a live round's
+//! event and state) and the names and ranges the library fixes (the
+//! strategies, an answer, an event's kind and a job's state). The API's
+//! types point at these with `#[schema(value_type = ...)]`, and
+//! [`crate::openapi`] puts them in the document.
 //!
 //! The format types only describe: the values are the library's own
-//! (`ScheduleFile`, `ObservationsFile`, `Expected`, `Scores`), which cannot
-//! derive `ToSchema` without the library depending on utoipa, and
-//! `tests/openapi.rs` checks real answers against these schemas, so that a
-//! field added to a format and not here fails it.
+//! (`ScheduleFile`, `ObservationsFile`, `Expected`, `Scores`, `EventRequest`,
+//! `LiveState`), which cannot derive `ToSchema` without the library
+//! depending on utoipa, and `tests/openapi.rs` checks real answers against
+//! these schemas, so that a field added to a format and not here fails it.
 
 use std::collections::BTreeMap;
 
 use proficio::online::Strategy;
+use proficio::online::live::{EventKind, JobState};
 use proficio::survey::ANSWER_RANGE;
 use utoipa::openapi::schema::{ObjectBuilder, Type};
 use utoipa::openapi::{RefOr, Schema};
@@ -48,11 +50,46 @@ fn strategy_schema(random: bool) -> RefOr<Schema> {
     if random {
         names.push("random");
     }
+    names_schema(names)
+}
+
+/// A string that is one of `names`.
+fn names_schema<S: Into<String>>(names: impl IntoIterator<Item = S>) -> RefOr<Schema> {
     ObjectBuilder::new()
         .schema_type(Type::String)
-        .enum_values(Some(names))
+        .enum_values(Some(names.into_iter().map(Into::into)))
         .into()
 }
+
+/// What happened to a job: the library's [`EventKind`]s by their names.
+pub struct EventName;
+
+impl PartialSchema for EventName {
+    fn schema() -> RefOr<Schema> {
+        names_schema([EventKind::Start, EventKind::Finish].map(EventKind::as_str))
+    }
+}
+
+impl ToSchema for EventName {}
+
+/// Where a job of a live round stands: the library's [`JobState`]s as it
+/// writes them (its own serialisation, so that the names cannot drift).
+pub struct JobStateName;
+
+impl PartialSchema for JobStateName {
+    fn schema() -> RefOr<Schema> {
+        names_schema(
+            [JobState::Planned, JobState::Started, JobState::Finished].map(|state| {
+                serde_json::to_value(state)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_string))
+                    .expect("a job's state serialises as its name")
+            }),
+        )
+    }
+}
+
+impl ToSchema for JobStateName {}
 
 /// A FORMAT.md schedule file.
 #[derive(ToSchema)]
@@ -163,6 +200,117 @@ impl PartialSchema for Answer {
 }
 
 impl ToSchema for Answer {}
+
+/// One event of a live round (FORMAT.md, "Live rounds"): checked against
+/// the round as it stands; the same `id` again is the same event.
+#[derive(ToSchema)]
+#[serde(deny_unknown_fields)]
+#[allow(dead_code)]
+pub struct EventRequest {
+    /// The client's id of the event (no control characters).
+    #[schema(min_length = 1, max_length = 200)]
+    id: String,
+    /// The job's id.
+    job: String,
+    /// Whether the job started or finished.
+    event: EventName,
+    /// When, seconds from the round's start: not before the latest event and
+    /// not after now (absent: the server's clock).
+    #[schema(minimum = 0, nullable = false)]
+    at: Option<f64>,
+    /// Who starts the job, when not the agent the plan names (a start only).
+    #[schema(nullable = false)]
+    agent: Option<String>,
+}
+
+/// A live round as its team sees it (FORMAT.md, "Live rounds"): every time
+/// in seconds from the round's start.
+#[derive(ToSchema)]
+#[allow(dead_code)]
+pub struct LiveState {
+    /// The round, from 1.
+    #[schema(minimum = 1)]
+    round: u32,
+    /// Whether its clock runs.
+    started: bool,
+    /// Whether it has been recorded (every job finished).
+    recorded: bool,
+    /// Now, seconds since the round's start (0 before it; never before the
+    /// latest event).
+    #[schema(minimum = 0)]
+    now: f64,
+    /// Every job, in the plan's order (each agent's list in turn).
+    jobs: Vec<LiveJob>,
+    /// The round's schedule as it now stands, its started jobs `pinned`.
+    plan: Schedule,
+    /// Every deadline, in the problem's order.
+    deadlines: Vec<LiveDeadline>,
+    /// When the round is expected to end.
+    end: LiveEnd,
+    /// The re-plans made while it ran, in order.
+    replans: Vec<LiveReplan>,
+}
+
+/// One job of a live round.
+#[derive(ToSchema)]
+#[allow(dead_code)]
+pub struct LiveJob {
+    /// The job's id.
+    job: String,
+    /// Its task.
+    task: String,
+    /// The agent doing it, or planned to.
+    agent: String,
+    /// Where it stands.
+    state: JobStateName,
+    /// Its start: as it happened, or the current plan's expectation.
+    start: f64,
+    /// Its finish: as it happened, or the current plan's expectation.
+    finish: f64,
+}
+
+/// One deadline of a live round.
+#[derive(ToSchema)]
+#[allow(dead_code)]
+pub struct LiveDeadline {
+    /// Its place in the problem's list of deadlines, from 0.
+    #[schema(minimum = 0)]
+    index: usize,
+    /// The bound's probability that it is missed given what has happened
+    /// (0 or 1 once the round is recorded: whether it was).
+    #[schema(minimum = 0, maximum = 1)]
+    p_miss: f64,
+    /// Its share of the risk, split as the search splits it.
+    #[schema(minimum = 0, maximum = 1)]
+    risk: f64,
+    /// Whether `p_miss` is within its share.
+    met: bool,
+}
+
+/// When a live round is expected to end.
+#[derive(ToSchema)]
+#[allow(dead_code)]
+pub struct LiveEnd {
+    /// The makespan with expected durations, given what has happened, seconds.
+    mean: f64,
+    /// The bound's `1 - risk` quantile of the makespan (`null` where the
+    /// bound gives none), seconds.
+    #[schema(required = true)]
+    quantile: Option<f64>,
+}
+
+/// A re-plan made while a round ran.
+#[derive(ToSchema)]
+#[allow(dead_code)]
+pub struct LiveReplan {
+    /// When, seconds from the round's start.
+    #[schema(minimum = 0)]
+    at: f64,
+    /// Why, in words.
+    reason: String,
+    /// Whether the search changed the schedule.
+    changed: bool,
+}
 
 #[cfg(test)]
 mod tests {

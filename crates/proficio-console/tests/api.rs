@@ -10,7 +10,7 @@ use proficio_console::{Config, MAX_BODY};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-use common::{LEGO, good_times, id_of, lego, serve, times_for};
+use common::{Events, LEGO, good_times, id_of, lego, serve, times_for};
 
 /// Every test below runs twice, on each store: `sqlite::NAME` on a
 /// temporary SQLite file, `postgres::NAME` on a fresh database of the
@@ -1238,38 +1238,6 @@ async fn every_bad_event_is_refused_and_a_repeated_one_applied_once(db: Db) {
     server.stop().await;
 }
 
-/// Reads Server-Sent Events' `data:` lines from a streaming response.
-struct Events {
-    response: reqwest::Response,
-    buffer: String,
-}
-
-impl Events {
-    async fn next(&mut self) -> Value {
-        loop {
-            if let Some(end) = self.buffer.find("\n\n") {
-                let block: String = self.buffer.drain(..end + 2).collect();
-                let data: String = block
-                    .lines()
-                    .filter_map(|l| l.strip_prefix("data:"))
-                    .map(str::trim_start)
-                    .collect();
-                if !data.is_empty() {
-                    return serde_json::from_str(&data).unwrap();
-                }
-                continue;
-            }
-            let chunk = self
-                .response
-                .chunk()
-                .await
-                .unwrap()
-                .expect("the stream stays open");
-            self.buffer.push_str(std::str::from_utf8(&chunk).unwrap());
-        }
-    }
-}
-
 async fn the_stream_delivers_each_new_state_within_a_second(db: Db) {
     let server = Server::start(&db, Config::default()).await;
     let view = server.create_searching("stream", "exploit", 2, 30).await;
@@ -1282,10 +1250,7 @@ async fn the_stream_delivers_each_new_state_within_a_second(db: Db) {
         .unwrap();
     assert_eq!(response.status(), StatusCode::OK);
     assert_eq!(response.headers()["content-type"], "text/event-stream");
-    let mut stream = Events {
-        response,
-        buffer: String::new(),
-    };
+    let mut stream = Events::new(response);
     let current = stream.next().await;
     assert_eq!(
         (&current["started"], &current["round"]),

@@ -22,7 +22,7 @@ use proficio_console::store::{SqliteStore, Store};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-use common::{good_times, lego, serve};
+use common::{Events, good_times, lego, serve};
 
 /// The operations an OpenAPI path item may hold.
 const METHODS: [&str; 8] = [
@@ -111,6 +111,81 @@ impl Client {
     }
 }
 
+/// The live routes' real answers, on a new session (2): its round 1's state
+/// before the start, the start, a job's start and its late finish (which
+/// re-plans), a malformed event, a conflicting one, a start of a round that
+/// was not run live, and the state with its re-plan. The stream's states are
+/// checked through these: its first is the state before the start, and each
+/// next is the answer that produced it.
+async fn live_answers(client: &mut Client) {
+    let body = json!({"problem": lego(), "strategy": "exploit", "rounds": 2,
+                      "name": "live", "generations": 3, "seed": 5});
+    let view = client
+        .send("POST", "/api/sessions", "/api/sessions", Some(&body))
+        .await;
+    assert_eq!(view["id"], 2);
+    let response = client
+        .http
+        .get(format!("{}/api/sessions/2/live/stream", client.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    assert_eq!(response.headers()["content-type"], "text/event-stream");
+    let mut stream = Events::new(response);
+    let live = "/api/sessions/{id}/rounds/{n}/live";
+    let events = "/api/sessions/{id}/rounds/{n}/events";
+    let before = client
+        .send("GET", live, "/api/sessions/2/rounds/1/live", None)
+        .await;
+    assert_eq!(before["started"], false);
+    assert_eq!(stream.next().await, before, "the stream's first state");
+    let started = client
+        .send(
+            "POST",
+            "/api/sessions/{id}/rounds/{n}/start",
+            "/api/sessions/2/rounds/1/start",
+            Some(&json!({"ago": 3600})),
+        )
+        .await;
+    assert_eq!(stream.next().await, started, "the stream's next state");
+    // The robot's first fetch (no predecessor), ten times its 20 s.
+    let fetch = view["schedule"]["agents"]["sawyer"][0].clone();
+    let url = "/api/sessions/2/rounds/1/events";
+    let start = json!({"id": "1", "job": fetch, "event": "start", "at": 10.0});
+    client.send("POST", events, url, Some(&start)).await;
+    let finish = json!({"id": "2", "job": fetch, "event": "finish", "at": 210.0});
+    let finished = client.send("POST", events, url, Some(&finish)).await;
+    assert!(
+        !finished["replans"].as_array().unwrap().is_empty(),
+        "a fetch ten times as long re-plans: {finished}"
+    );
+    let bad = json!({"id": "3", "job": fetch, "event": "finish", "when": 220.0});
+    let refused = client.send("POST", events, url, Some(&bad)).await;
+    assert!(
+        refused["error"]
+            .as_str()
+            .unwrap()
+            .contains("unknown field `when`"),
+        "{refused}"
+    );
+    let early = json!({"id": "4", "job": "build-robot#1", "event": "finish"});
+    client.send("POST", events, url, Some(&early)).await;
+    // Session 1's round was recorded from its times, never run live.
+    client
+        .send(
+            "POST",
+            "/api/sessions/{id}/rounds/{n}/start",
+            "/api/sessions/1/rounds/1/start",
+            None,
+        )
+        .await;
+    let after = client
+        .send("GET", live, "/api/sessions/2/rounds/1/live", None)
+        .await;
+    assert_eq!(after["replans"], finished["replans"]);
+}
+
 /// Checks the document's shape; the operations as (method, path).
 fn check_shape(doc: &Value) -> Vec<(String, String)> {
     assert!(
@@ -175,6 +250,10 @@ async fn the_openapi_document_is_valid_and_describes_the_real_answers() {
         "/api/survey.csv",
         "/api/openapi.json",
         "/api/health",
+        "/api/sessions/{id}/rounds/{n}/start",
+        "/api/sessions/{id}/rounds/{n}/events",
+        "/api/sessions/{id}/rounds/{n}/live",
+        "/api/sessions/{id}/live/stream",
     ] {
         assert!(doc["paths"][path].is_object(), "{path} is not described");
     }
@@ -211,6 +290,24 @@ async fn the_openapi_document_is_valid_and_describes_the_real_answers() {
     assert_eq!(
         create["name"]["maxLength"],
         json!(proficio_console::api::MAX_NAME)
+    );
+    let schemas = &doc["components"]["schemas"];
+    assert_eq!(
+        schemas["StartRequest"]["properties"]["ago"]["maximum"].as_f64(),
+        Some(proficio_console::live::MAX_AGO)
+    );
+    let event = &schemas["EventRequest"];
+    assert_eq!(
+        event["properties"]["id"]["maxLength"],
+        json!(proficio::online::live::MAX_EVENT_ID)
+    );
+    // The library refuses an event with a field it does not know, and so
+    // does the document.
+    assert_eq!(event["additionalProperties"], json!(false), "{event}");
+    let stream = &doc["paths"]["/api/sessions/{id}/live/stream"]["get"]["responses"]["200"];
+    assert!(
+        stream["content"]["text/event-stream"].is_object(),
+        "the stream's answer: {stream}"
     );
 
     // Real answers of every JSON operation, to check against their schemas.
@@ -262,8 +359,15 @@ async fn the_openapi_document_is_valid_and_describes_the_real_answers() {
             Some(&json!({"problem": lego(), "strategy": "none"})),
         )
         .await;
+    live_answers(&mut client).await;
     let statuses: Vec<u16> = client.answers.iter().map(|a| a.status.as_u16()).collect();
-    assert_eq!(statuses, [201, 200, 200, 200, 201, 200, 200, 404, 422]);
+    assert_eq!(
+        statuses,
+        [
+            201, 200, 200, 200, 201, 200, 200, 404, 422, // sessions
+            201, 200, 200, 200, 200, 422, 409, 404, 200 // live
+        ]
+    );
     task.abort();
 
     let Some(python) = validator_or_skip() else {

@@ -1,5 +1,6 @@
 //! What the console's API and page tests share: the bundled cell, times for
-//! a round, and the app served on a free loopback port.
+//! a round, the app served on a free loopback port, and a reader of the live
+//! stream's events.
 //!
 //! Each test file is its own crate and uses only part of this module, so the
 //! rest would be reported as unused there.
@@ -68,4 +69,45 @@ pub async fn serve(store: Arc<dyn Store>, config: Config) -> (String, tokio::tas
         axum::serve(listener, app).await.unwrap();
     });
     (base, task)
+}
+
+/// Reads Server-Sent Events' `data:` lines from a streaming response, one
+/// JSON value an event.
+pub struct Events {
+    response: reqwest::Response,
+    buffer: String,
+}
+
+impl Events {
+    pub fn new(response: reqwest::Response) -> Events {
+        Events {
+            response,
+            buffer: String::new(),
+        }
+    }
+
+    /// The next event's data (keep-alive comments skipped).
+    pub async fn next(&mut self) -> Value {
+        loop {
+            if let Some(end) = self.buffer.find("\n\n") {
+                let block: String = self.buffer.drain(..end + 2).collect();
+                let data: String = block
+                    .lines()
+                    .filter_map(|l| l.strip_prefix("data:"))
+                    .map(str::trim_start)
+                    .collect();
+                if !data.is_empty() {
+                    return serde_json::from_str(&data).unwrap();
+                }
+                continue;
+            }
+            let chunk = self
+                .response
+                .chunk()
+                .await
+                .unwrap()
+                .expect("the stream stays open");
+            self.buffer.push_str(std::str::from_utf8(&chunk).unwrap());
+        }
+    }
 }
