@@ -211,7 +211,7 @@ fn change_live(
         let before = session.to_json();
         let now = live.elapsed(clock());
         if !change(&mut live, &mut session, now)? {
-            let answer = view_of(id, &live, &session, now)?;
+            let answer = view_of(id, &live, &session, live.elapsed(clock()))?;
             return Ok(Changed {
                 answer,
                 published: Vec::new(),
@@ -237,7 +237,10 @@ fn change_live(
         };
         match state.store.write_live(&write)? {
             Update::Done => {
-                let answer = view_of(id, &live, &session, now)?;
+                // The state as it stands after the change, on the clock it
+                // started: a start has just set the round's origin, so the
+                // time it was read at (0, before the start) is not now.
+                let answer = view_of(id, &live, &session, live.elapsed(clock()))?;
                 let mut published = vec![answer.clone()];
                 if let Some(open) = session.current()
                     && open.round != round

@@ -10,7 +10,7 @@ use proficio_console::{Config, MAX_BODY};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-use common::{Events, LEGO, good_times, id_of, lego, serve, times_for};
+use common::{Events, LEGO, Team, good_times, id_of, lego, predecessors_of, serve, times_for};
 
 /// Every test below runs twice, on each store: `sqlite::NAME` on a
 /// temporary SQLite file, `postgres::NAME` on a fresh database of the
@@ -867,99 +867,6 @@ async fn an_exploring_round_says_which_jobs_moved_and_the_page_shows_them(db: Db
     server.stop().await;
 }
 
-/// The predecessors of each of the cell's jobs.
-fn predecessors_of(job: &str) -> Vec<String> {
-    lego()["precedence"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|p| p["after"] == job)
-        .map(|p| p["before"].as_str().unwrap().to_string())
-        .collect()
-}
-
-/// A team that follows the live state's plan in a time of its own (the
-/// round's clock runs on the server, started a day ago, so that every time
-/// the team gives has passed): each job takes `took` seconds where given,
-/// otherwise its expected duration when it was last planned; of the running
-/// jobs' finishes and the starts of the jobs whose agent is free and whose
-/// predecessors have finished, the earliest event comes next, finishes first.
-#[derive(Default)]
-struct Team {
-    expected: std::collections::HashMap<String, f64>,
-    took: Vec<(String, f64)>,
-    events: Vec<Value>,
-}
-
-impl Team {
-    fn taking(took: &[(&str, f64)]) -> Team {
-        Team {
-            took: took.iter().map(|(j, d)| (j.to_string(), *d)).collect(),
-            ..Team::default()
-        }
-    }
-
-    fn at(&self, job: &str, what: &str) -> Option<f64> {
-        self.events
-            .iter()
-            .find(|e| e["job"] == job && e["event"] == what)
-            .map(|e| e["at"].as_f64().unwrap())
-    }
-
-    /// The next event, `None` when every job has finished.
-    fn next(&mut self, state: &Value) -> Option<Value> {
-        let jobs = state["jobs"].as_array().unwrap();
-        for job in jobs.iter().filter(|j| j["state"] == "planned") {
-            let d = job["finish"].as_f64().unwrap() - job["start"].as_f64().unwrap();
-            self.expected.insert(job["job"].as_str().unwrap().into(), d);
-        }
-        let latest = self
-            .events
-            .last()
-            .map_or(0.0, |e| e["at"].as_f64().unwrap());
-        let mut best: Option<(f64, u8, String)> = None;
-        for job in jobs {
-            let name = job["job"].as_str().unwrap();
-            let agent = &job["agent"];
-            let candidate = match job["state"].as_str().unwrap() {
-                "started" => {
-                    let d = self
-                        .took
-                        .iter()
-                        .find(|(j, _)| j == name)
-                        .map_or(self.expected[name], |(_, d)| *d);
-                    Some((self.at(name, "start").unwrap() + d, 0))
-                }
-                "planned" => {
-                    let mine = jobs
-                        .iter()
-                        .filter(|j| j["agent"] == *agent && j["state"] != "planned");
-                    let mut free = Some(latest);
-                    for j in mine {
-                        let f = self.at(j["job"].as_str().unwrap(), "finish");
-                        free = free.zip(f).map(|(a, b)| a.max(b));
-                    }
-                    for p in predecessors_of(name) {
-                        free = free.zip(self.at(&p, "finish")).map(|(a, b)| a.max(b));
-                    }
-                    free.map(|t| (t, 1))
-                }
-                _ => None,
-            };
-            if let Some((at, order)) = candidate
-                && best.as_ref().is_none_or(|(t, o, _)| (at, order) < (*t, *o))
-            {
-                best = Some((at, order, name.to_string()));
-            }
-        }
-        let (at, order, job) = best?;
-        let event = if order == 0 { "finish" } else { "start" };
-        let event = json!({"id": format!("{job}-{event}"), "job": job, "event": event, "at": at});
-        self.events.push(event.clone());
-        Some(event)
-    }
-}
-
 /// What has happened in a live state: each job's agent and state, and its
 /// times where they happened (expected times move with the clock).
 fn happened(state: &Value) -> Vec<Value> {
@@ -1025,6 +932,13 @@ async fn a_live_round_runs_through_the_api_with_a_re_plan_and_is_recorded(db: Db
     assert_eq!(state["plan"]["agents"], view["schedule"]["agents"]);
     let (_, state) = live_session_started(&server, id).await;
     assert_eq!(state["started"], true);
+    // The answer is the state on the clock just started, a day ago: now, and
+    // every job after it.
+    let now = state["now"].as_f64().unwrap();
+    assert!(now >= 86400.0, "{state}");
+    for job in state["jobs"].as_array().unwrap() {
+        assert!(job["start"].as_f64().unwrap() >= now, "{job}");
+    }
     // alex's first job takes 1500 s, ten times its expectation.
     let alex: Vec<String> = view["schedule"]["agents"]["alex"]
         .as_array()

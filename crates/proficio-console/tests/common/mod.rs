@@ -1,6 +1,7 @@
-//! What the console's API and page tests share: the bundled cell, times for
-//! a round, the app served on a free loopback port, and a reader of the live
-//! stream's events.
+//! What the console's API, page and browser tests and its load benchmark
+//! share: the bundled cell, times for a round, the app served on a free
+//! loopback port, a reader of the live stream's events, and a team that
+//! plays a live round's events.
 //!
 //! Each test file is its own crate and uses only part of this module, so the
 //! rest would be reported as unused there.
@@ -109,5 +110,101 @@ impl Events {
                 .expect("the stream stays open");
             self.buffer.push_str(std::str::from_utf8(&chunk).unwrap());
         }
+    }
+}
+
+/// The predecessors of each of the cell's jobs.
+pub fn predecessors_of(job: &str) -> Vec<String> {
+    lego()["precedence"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["after"] == job)
+        .map(|p| p["before"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// A team that follows the live state's plan in a time of its own (the
+/// round's clock runs on the server, started a day ago, so that every time
+/// the team gives has passed): each job takes `took` seconds where given,
+/// otherwise its expected duration when it was last planned; of the running
+/// jobs' finishes and the starts of the jobs whose agent is free and whose
+/// predecessors have finished, the earliest event comes next, finishes first.
+#[derive(Default)]
+pub struct Team {
+    expected: HashMap<String, f64>,
+    took: Vec<(String, f64)>,
+    /// The events given so far, in order.
+    pub events: Vec<Value>,
+}
+
+impl Team {
+    /// A team whose listed jobs take the seconds given.
+    pub fn taking(took: &[(&str, f64)]) -> Team {
+        Team {
+            took: took.iter().map(|(j, d)| (j.to_string(), *d)).collect(),
+            ..Team::default()
+        }
+    }
+
+    /// When `job`'s `what` (`start` or `finish`) happened, if it has.
+    pub fn at(&self, job: &str, what: &str) -> Option<f64> {
+        self.events
+            .iter()
+            .find(|e| e["job"] == job && e["event"] == what)
+            .map(|e| e["at"].as_f64().unwrap())
+    }
+
+    /// The next event, `None` when every job has finished.
+    pub fn next(&mut self, state: &Value) -> Option<Value> {
+        let jobs = state["jobs"].as_array().unwrap();
+        for job in jobs.iter().filter(|j| j["state"] == "planned") {
+            let d = job["finish"].as_f64().unwrap() - job["start"].as_f64().unwrap();
+            self.expected.insert(job["job"].as_str().unwrap().into(), d);
+        }
+        let latest = self
+            .events
+            .last()
+            .map_or(0.0, |e| e["at"].as_f64().unwrap());
+        let mut best: Option<(f64, u8, String)> = None;
+        for job in jobs {
+            let name = job["job"].as_str().unwrap();
+            let agent = &job["agent"];
+            let candidate = match job["state"].as_str().unwrap() {
+                "started" => {
+                    let d = self
+                        .took
+                        .iter()
+                        .find(|(j, _)| j == name)
+                        .map_or(self.expected[name], |(_, d)| *d);
+                    Some((self.at(name, "start").unwrap() + d, 0))
+                }
+                "planned" => {
+                    let mine = jobs
+                        .iter()
+                        .filter(|j| j["agent"] == *agent && j["state"] != "planned");
+                    let mut free = Some(latest);
+                    for j in mine {
+                        let f = self.at(j["job"].as_str().unwrap(), "finish");
+                        free = free.zip(f).map(|(a, b)| a.max(b));
+                    }
+                    for p in predecessors_of(name) {
+                        free = free.zip(self.at(&p, "finish")).map(|(a, b)| a.max(b));
+                    }
+                    free.map(|t| (t, 1))
+                }
+                _ => None,
+            };
+            if let Some((at, order)) = candidate
+                && best.as_ref().is_none_or(|(t, o, _)| (at, order) < (*t, *o))
+            {
+                best = Some((at, order, name.to_string()));
+            }
+        }
+        let (at, order, job) = best?;
+        let event = if order == 0 { "finish" } else { "start" };
+        let event = json!({"id": format!("{job}-{event}"), "job": job, "event": event, "at": at});
+        self.events.push(event.clone());
+        Some(event)
     }
 }
