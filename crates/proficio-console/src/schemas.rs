@@ -276,6 +276,8 @@ pub struct LiveDeadline {
     /// Its place in the problem's list of deadlines, from 0.
     #[schema(minimum = 0)]
     index: usize,
+    /// The deadline in words (`build-robot#1 by 900`).
+    constraint: String,
     /// The bound's probability that it is missed given what has happened
     /// (0 or 1 once the round is recorded: whether it was).
     #[schema(minimum = 0, maximum = 1)]

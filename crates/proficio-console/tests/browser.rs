@@ -1,15 +1,21 @@
 //! The console's pages in a real browser: the app on a free loopback port
 //! with a temporary database, Debian's headless Chromium driven over
 //! WebDriver (chromedriver, with fantoccini), an operator's round typed in,
-//! then a sign-in to a console with a token.
+//! a sign-in to a console with a token, then a live round run with the live
+//! page's buttons on a tablet's screen (one job late, so that the console
+//! re-plans), with the page following the live stream.
 //!
 //! It needs `/usr/bin/chromium` and `/usr/bin/chromedriver` (`.ci/browser-deps`
 //! installs them; `PROFICIO_CHROMIUM` and `PROFICIO_CHROMEDRIVER` name other
 //! binaries). Without them the test says it is skipped and passes, unless
 //! `PROFICIO_REQUIRE_BROWSER` is set (as `.ci/run` does), when it fails. The
 //! last page is saved as `target/test-artifacts/console-round-2.png`, and the
-//! page with the refused time as `console-round-1-refused.png` beside it.
+//! page with the refused time as `console-round-1-refused.png` beside it; the
+//! live page as `console-live-at-risk.png` (a deadline at risk),
+//! `console-live-replanned.png` (after the re-plan) and
+//! `console-live-round-2.png` (the next round started).
 
+use std::collections::HashMap;
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -22,7 +28,12 @@ use fantoccini::{Client, ClientBuilder, Locator};
 use hyper_util::client::legacy::connect::HttpConnector;
 use proficio_console::store::{SqliteStore, Store};
 use proficio_console::{Config, app};
-use serde_json::json;
+use serde_json::{Value, json};
+
+// The tests' helpers: the bundled cell, and a team that plays a live round.
+mod common;
+
+use common::Team;
 
 /// The longest any one wait may take: a page load (which may include a
 /// round's search, at most `Config::default().time_limit` seconds), the
@@ -31,7 +42,15 @@ use serde_json::json;
 const WAIT: Duration = Duration::from_secs(60);
 
 /// The whole test's limit, on top of the waits' own.
-const WHOLE: Duration = Duration::from_secs(240);
+const WHOLE: Duration = Duration::from_secs(420);
+
+/// How soon the live page must show a state posted elsewhere (through the
+/// API), by the live stream and without a reload.
+const FOLLOWS: Duration = Duration::from_secs(5);
+
+/// The smallest touch target a tablet's buttons should have, CSS pixels
+/// (the 44 points of Apple's and 48 dp of Android's guidelines).
+const TOUCH: f64 = 44.0;
 
 /// A tablet's screen, landscape: the page's viewport, CSS pixels.
 const VIEWPORT: (u32, u32) = (1024, 768);
@@ -473,6 +492,366 @@ async fn operator_signs_in(client: &Client, base: &str, store: &Arc<dyn Store>) 
     );
 }
 
+/// One job of the live page's table: its id, agent and state, as shown.
+#[derive(Clone, Debug, PartialEq)]
+struct Row {
+    job: String,
+    agent: String,
+    state: String,
+}
+
+/// The live page's jobs table, read in one script (the page may swap its
+/// `main` between two WebDriver calls); empty while there is none.
+async fn rows(client: &Client) -> Vec<Row> {
+    let value = client
+        .execute(
+            "return [...document.querySelectorAll('table.jobs tr[data-job]')].map(function(r){\
+               return [r.dataset.job, r.cells[1].textContent, r.cells[2].textContent];})",
+            vec![],
+        )
+        .await
+        .expect("the jobs table");
+    value
+        .as_array()
+        .map(|rows| {
+            rows.iter()
+                .map(|r| Row {
+                    job: r[0].as_str().unwrap().to_string(),
+                    agent: r[1].as_str().unwrap().to_string(),
+                    state: r[2].as_str().unwrap().to_string(),
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Each job's bar on the live chart of round `round`: the lane it is drawn
+/// in (the lane whose name, a `text` of the drawing outside every bar, has
+/// its baseline within the bar's height) and its colour.
+async fn bars(client: &Client, round: u32) -> HashMap<String, (String, String)> {
+    let value = client
+        .execute(
+            "var svg=document.querySelector(\"svg[aria-label='live schedule of round \"+arguments[0]+\"']\");\
+             if(!svg)return null;\
+             var names=[...svg.children].filter(function(e){return e.tagName==='text';});\
+             var out={};\
+             svg.querySelectorAll('g').forEach(function(g){\
+               var title=g.querySelector('title'),rect=g.querySelector('rect');if(!title||!rect)return;\
+               var top=parseFloat(rect.getAttribute('y')),bottom=top+parseFloat(rect.getAttribute('height'));\
+               var lane=names.find(function(t){var y=parseFloat(t.getAttribute('y'));return y>=top&&y<=bottom;});\
+               out[title.textContent.split(' (')[0]]=[lane?lane.textContent:'?',rect.getAttribute('fill')];});\
+             return out;",
+            vec![json!(round)],
+        )
+        .await
+        .expect("the chart's bars");
+    serde_json::from_value(value).unwrap_or_default()
+}
+
+/// The texts of the elements at `css`, read in one script.
+async fn texts(client: &Client, css: &str) -> Vec<String> {
+    let value = client
+        .execute(
+            "return [...document.querySelectorAll(arguments[0])].map(function(e){return e.textContent;})",
+            vec![json!(css)],
+        )
+        .await
+        .expect("the elements' texts");
+    serde_json::from_value(value).unwrap_or_default()
+}
+
+/// Clicks the button at `css` once the page shows it; the live page may
+/// swap its `main` meanwhile (each load's stream starts with the current
+/// state), so the button is looked for again until a click goes through.
+async fn press_live(client: &Client, css: &str) {
+    until(&format!("`{css}` to be pressed"), || async {
+        let button = client.find(Locator::Css(css)).await.ok()?;
+        button.click().await.ok()
+    })
+    .await;
+}
+
+/// Clicks the job button labelled `label` (`Start build-car#1`, `Done ...`).
+async fn press_labelled(client: &Client, label: &str) {
+    press_live(client, &format!("button[aria-label='{label}']")).await;
+}
+
+/// Waits for the live page to show `job` in `state`.
+async fn until_row(client: &Client, job: &str, state: &str) {
+    until(&format!("`{job}` {state} on the live page"), || async {
+        rows(client)
+            .await
+            .iter()
+            .any(|r| r.job == job && r.state == state)
+            .then_some(())
+    })
+    .await;
+}
+
+/// Posts `body` to the console's API at `path` and gives the answer (200).
+async fn api_post(http: &reqwest::Client, base: &str, path: &str, body: &Value) -> Value {
+    let response = http
+        .post(format!("{base}{path}"))
+        .json(body)
+        .send()
+        .await
+        .unwrap();
+    let status = response.status();
+    let answer: Value = response.json().await.unwrap();
+    assert!(status.is_success(), "{path}: {status} {answer}");
+    answer
+}
+
+/// The boxes of the elements at `css` (left, top, width, height, CSS
+/// pixels) and their texts, read in one script.
+async fn boxes(client: &Client, css: &str) -> Vec<(f64, f64, f64, f64, String)> {
+    let value = client
+        .execute(
+            "return [...document.querySelectorAll(arguments[0])].map(function(e){\
+               var r=e.getBoundingClientRect();return [r.left,r.top,r.width,r.height,e.textContent];})",
+            vec![json!(css)],
+        )
+        .await
+        .expect("the elements' boxes");
+    serde_json::from_value(value).unwrap_or_default()
+}
+
+/// Checks that every button at `css` is at least a touch target.
+async fn check_touch_targets(client: &Client, css: &str) {
+    let buttons = boxes(client, css).await;
+    assert!(!buttons.is_empty(), "no `{css}` on the page");
+    for (_, _, width, height, label) in buttons {
+        assert!(
+            width >= TOUCH && height >= TOUCH,
+            "`{label}` is {width} x {height} px: too small to press on a tablet"
+        );
+    }
+}
+
+/// A live round on the live page, as a team at tablets runs it. The round
+/// was started an hour ago (through the API's `ago`, as when Start was
+/// pressed late), so the robot's deadline is at risk from the start. A
+/// team then plays the round through the API (the page follows the stream
+/// without a reload) while one person's first job runs on; its Done pressed
+/// on the page finishes it an hour late, and the console re-plans: the page
+/// lists the re-plan, and a job moves to another person's lane and row. The
+/// rest is pressed Start and Done on the page to the end, and the page's
+/// Start button starts the next round.
+async fn operator_runs_a_live_round(client: &Client, base: &str, artifacts: &Path) {
+    let http = reqwest::Client::new();
+    let body = json!({"problem": common::lego(), "strategy": "exploit", "rounds": 2,
+                      "name": "live", "generations": 30, "seed": 7});
+    let view = api_post(&http, base, "/api/sessions", &body).await;
+    assert_eq!(view["id"], 1);
+    let started = api_post(
+        &http,
+        base,
+        "/api/sessions/1/rounds/1/start",
+        &json!({"ago": 3600}),
+    )
+    .await;
+    // The late job: the first of the person with more jobs, so that the
+    // other has work to take over when it ends.
+    let people = ["alex", "sam"];
+    let lists: Vec<Vec<String>> = people
+        .iter()
+        .map(|p| serde_json::from_value(view["schedule"]["agents"][p].clone()).unwrap())
+        .collect();
+    let busiest = usize::from(lists[1].len() > lists[0].len());
+    let late = lists[busiest][0].clone();
+    assert!(lists[busiest].len() >= 2, "{}", view["schedule"]);
+
+    client
+        .goto(&format!("{base}/sessions/1/live"))
+        .await
+        .unwrap();
+    set_viewport(client).await;
+    assert_eq!(client.title().await.unwrap(), "Session 1: live round 1");
+    until_row(client, &late, "planned").await;
+    // A tablet's view: the now line on the chart, buttons big enough for a
+    // finger, and the deadline at risk in a banner above the chart, on the
+    // first screen.
+    client
+        .wait()
+        .at_most(WAIT)
+        .for_element(Locator::Css("svg line.now"))
+        .await
+        .expect("the now line");
+    check_touch_targets(client, "table.jobs button").await;
+    let banners = boxes(client, "ul.deadlines li.at-risk").await;
+    let [(_, top, _, _, text)] = banners.as_slice() else {
+        panic!("not one deadline at risk: {banners:?}");
+    };
+    assert!(
+        text.contains("AT RISK") && text.contains("build-robot#1 by 900"),
+        "{text}"
+    );
+    assert!(
+        *top < f64::from(VIEWPORT.1) / 2.0,
+        "the banner is at {top} px"
+    );
+    screenshot(client, artifacts, "console-live-at-risk.png").await;
+
+    // The team plays its events through the API, the late job running on;
+    // the first is on the page within a few seconds, without a reload (a
+    // mark left on the window would not survive one), by the stream.
+    client
+        .execute("window.unreloaded = true", vec![])
+        .await
+        .unwrap();
+    let mut team = Team::taking(&[(late.as_str(), 1e6)]);
+    let mut state = started;
+    let mut first = true;
+    while let Some(event) = team.next(&state) {
+        if event["job"] == late.as_str() && event["event"] == "finish" {
+            team.events.pop();
+            break;
+        }
+        state = api_post(&http, base, "/api/sessions/1/rounds/1/events", &event).await;
+        if first {
+            first = false;
+            let job = event["job"].as_str().unwrap();
+            let posted = Instant::now();
+            until_row(client, job, "started").await;
+            let took = posted.elapsed();
+            assert!(took < FOLLOWS, "the page followed the stream in {took:?}");
+        }
+    }
+    assert!(state["replans"].as_array().unwrap().is_empty(), "{state}");
+    let running: Vec<&Value> = state["jobs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|j| j["state"] != "finished")
+        .collect();
+    assert!(
+        running
+            .iter()
+            .any(|j| j["job"] == late.as_str() && j["state"] == "started")
+    );
+    // The page shows what the API answered last, still without a reload.
+    until("the page to show the team's last event", || async {
+        let shown = rows(client).await;
+        let planned = shown.iter().filter(|r| r.state == "planned").count();
+        let expected = running.iter().filter(|j| j["state"] == "planned").count();
+        (planned == expected && !shown.is_empty()).then_some(())
+    })
+    .await;
+    let mark = client
+        .execute("return window.unreloaded === true", vec![])
+        .await
+        .unwrap();
+    assert_eq!(
+        mark,
+        json!(true),
+        "the page reloaded instead of following the stream"
+    );
+    // A banner for exactly the deadlines the state has at risk.
+    let at_risk = state["deadlines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|d| d["met"] == false)
+        .count();
+    assert_eq!(
+        boxes(client, "ul.deadlines li.at-risk").await.len(),
+        at_risk,
+        "{}",
+        state["deadlines"]
+    );
+
+    // Done pressed on the page: the late job took an hour, and the console
+    // re-plans its person's remaining jobs.
+    let before_rows = rows(client).await;
+    let before_bars = bars(client, 1).await;
+    press_labelled(client, &format!("Done {late}")).await;
+    let replans = until("the re-plan on the page", || async {
+        let items = texts(client, "ul.replans li").await;
+        (!items.is_empty()).then_some(items)
+    })
+    .await;
+    assert!(
+        replans[0].contains(&format!("`{late}` took")),
+        "the re-plan says why: {replans:?}"
+    );
+    until_row(client, &late, "finished").await;
+    let after_rows = rows(client).await;
+    let after_bars = bars(client, 1).await;
+    let moved: Vec<&Row> = after_rows
+        .iter()
+        .filter(|r| {
+            before_rows
+                .iter()
+                .any(|b| b.job == r.job && b.agent != r.agent)
+        })
+        .collect();
+    assert!(
+        !moved.is_empty(),
+        "no job changed hands: {before_rows:?} then {after_rows:?}"
+    );
+    for row in &moved {
+        let (before, after) = (&before_bars[&row.job], &after_bars[&row.job]);
+        assert_eq!(
+            after.0, row.agent,
+            "`{}`'s bar is in its new agent's lane",
+            row.job
+        );
+        assert_ne!(before.0, after.0, "`{}`'s bar moved lanes", row.job);
+    }
+    // A bar keeps its task's colour through the re-plan.
+    assert_eq!(before_bars.len(), rows(client).await.len());
+    for (job, (_, colour)) in &before_bars {
+        assert_eq!(&after_bars[job].1, colour, "`{job}` changed colour");
+    }
+    check_touch_targets(client, "table.jobs button").await;
+    screenshot(client, artifacts, "console-live-replanned.png").await;
+
+    // The rest with the page's buttons: one job at a time, each started and
+    // then done, until the round is recorded and the next one shown.
+    loop {
+        let shown = rows(client).await;
+        let heading = texts(client, "h1").await;
+        if heading.iter().any(|h| h.ends_with("live round 2")) {
+            break;
+        }
+        if let Some(row) = shown.iter().find(|r| r.state == "started") {
+            press_labelled(client, &format!("Done {}", row.job)).await;
+            let job = row.job.clone();
+            until("the job done", || async {
+                let now = rows(client).await;
+                let heading = texts(client, "h1").await;
+                (heading.iter().any(|h| h.ends_with("live round 2"))
+                    || now.iter().any(|r| r.job == job && r.state == "finished"))
+                .then_some(())
+            })
+            .await;
+        } else if let Some(row) = shown.iter().find(|r| r.state == "planned") {
+            press_labelled(client, &format!("Start {}", row.job)).await;
+            until_row(client, &row.job.clone(), "started").await;
+        } else {
+            panic!("round 1 is neither running nor recorded: {shown:?}");
+        }
+    }
+    // Round 1 was recorded from the events; round 2 starts with its button.
+    let session: Value = http
+        .get(format!("{base}/api/sessions/1"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(session["round"], 2, "{session}");
+    press_live(client, "form[action='/sessions/1/live/start'] button").await;
+    until("round 2 running on the page", || async {
+        let status = texts(client, "p.status").await;
+        status.iter().any(|s| s.starts_with("Now")).then_some(())
+    })
+    .await;
+    check_touch_targets(client, "table.jobs button").await;
+    screenshot(client, artifacts, "console-live-round-2.png").await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_operator_records_a_round_in_the_browser() {
     let chromium = binary("PROFICIO_CHROMIUM", "/usr/bin/chromium");
@@ -536,9 +915,23 @@ async fn an_operator_records_a_round_in_the_browser() {
         let app = app(guarded_store.clone(), config);
         async move { axum::serve(listener, app).await.unwrap() }
     });
+    // A third, for the live round, whose re-plans search for at most 2 s.
+    let live_store: Arc<dyn Store> =
+        Arc::new(SqliteStore::open(&dir.path().join("live.db")).expect("the store opens"));
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let live_base = format!("http://{}", listener.local_addr().unwrap());
+    let live = tokio::spawn({
+        let config = Config {
+            time_limit: 2.0,
+            ..Config::default()
+        };
+        let app = app(live_store, config);
+        async move { axum::serve(listener, app).await.unwrap() }
+    });
     let outcome = tokio::time::timeout(WHOLE, async {
         operator_round(&client, &base, &store, &artifacts).await;
         operator_signs_in(&client, &guarded_base, &guarded_store).await;
+        operator_runs_a_live_round(&client, &live_base, &artifacts).await;
     })
     .await;
     // The session is closed on success; on a failure the driver's drop ends
@@ -547,6 +940,7 @@ async fn an_operator_records_a_round_in_the_browser() {
     drop(driver);
     server.abort();
     guarded.abort();
+    live.abort();
     assert!(outcome.is_ok(), "the browser test took over {WHOLE:?}");
     eprintln!("browser test: {:.1} s", started.elapsed().as_secs_f64());
 }

@@ -1,7 +1,7 @@
 //! The pages as a browser sees them: the real app on a free loopback port, a
 //! temporary database, HTML over HTTP. The summary page (plots and the
 //! questionnaire), the questionnaire's form route and the people's names of
-//! the create form.
+//! the create form, and the live page's order on a tablet.
 
 mod common;
 
@@ -893,5 +893,58 @@ async fn a_session_name_with_a_script_and_quotes_comes_out_escaped_on_every_page
         "{html}"
     );
     check("the create form's answer", &html);
+    server.stop().await;
+}
+
+/// Where `needle` first appears in `html` (the test fails without it).
+fn place(html: &str, needle: &str) -> usize {
+    html.find(needle)
+        .unwrap_or_else(|| panic!("no `{needle}` on the page"))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_live_page_shows_a_deadline_at_risk_and_the_re_plans_above_the_jobs() {
+    let dir = tempfile::tempdir().unwrap();
+    let server = Server::start(&dir.path().join("c.db"), Config::default()).await;
+    let view = server.create(2, json!({})).await;
+    let id = id_of(&view);
+    // Started an hour ago with nothing done: the robot's build cannot
+    // finish by 900 s.
+    let (status, state) = server
+        .post(
+            &format!("/api/sessions/{id}/rounds/1/start"),
+            &json!({"ago": 3600}),
+        )
+        .await;
+    assert_eq!(status, StatusCode::OK, "{state}");
+    assert_eq!(state["deadlines"][0]["met"], false, "{state}");
+    let html = server.html(&format!("/sessions/{id}/live")).await;
+    let banner = place(&html, "<li class=\"at-risk\" role=\"alert\">");
+    let text = &html[banner..banner + html[banner..].find("</li>").unwrap()];
+    assert!(
+        text.contains("AT RISK") && text.contains("build-robot#1 by 900"),
+        "{text}"
+    );
+    assert!(
+        banner < place(&html, "<svg"),
+        "the deadline at risk comes before the chart"
+    );
+    assert!(html.contains("class=\"now\""), "the chart has its now line");
+
+    // A fetch ten times its 20 s re-plans, and the re-plan is listed before
+    // the jobs.
+    let fetch = view["schedule"]["agents"]["sawyer"][0].clone();
+    let events = format!("/api/sessions/{id}/rounds/1/events");
+    for event in [
+        json!({"id": "1", "job": fetch, "event": "start", "at": 0.0}),
+        json!({"id": "2", "job": fetch, "event": "finish", "at": 200.0}),
+    ] {
+        let (status, state) = server.post(&events, &event).await;
+        assert_eq!(status, StatusCode::OK, "{state}");
+    }
+    let html = server.html(&format!("/sessions/{id}/live")).await;
+    let replans = place(&html, "<ul class=\"replans\">");
+    assert!(html[replans..].contains(&format!("`{}` took 200 s", fetch.as_str().unwrap())));
+    assert!(replans < place(&html, "<table class=\"jobs\">"));
     server.stop().await;
 }

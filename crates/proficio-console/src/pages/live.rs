@@ -36,7 +36,9 @@ const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:1rem;max-width
 table{border-collapse:collapse;width:100%}td,th{padding:.4rem .6rem;border-bottom:1px solid #ccc;text-align:left}\
 button.big{font-size:1.4rem;min-width:7rem;min-height:3.2rem;padding:.4rem 1rem;border-radius:.4rem}\
 button.start{background:#1565c0;color:#fff;border:0}button.done{background:#2e7d32;color:#fff;border:0}\
-.at-risk{color:#b00020;font-weight:bold}.error{color:#b00020;font-weight:bold}\
+ul.deadlines{list-style:none;padding:0;margin:.5rem 0}ul.deadlines li{padding:.3rem 0}\
+ul.deadlines li.at-risk{background:#b00020;color:#fff;font-size:1.25rem;padding:.6rem .9rem;border-radius:.4rem}\
+.error{color:#b00020;font-weight:bold}\
 tr.finished{color:#777}tr.started{background:#fff8e1}svg{max-width:100%;height:auto}\
 form.inline{display:inline}";
 
@@ -72,13 +74,14 @@ fn gantt(state: &LiveState) -> String {
             bars: Vec::new(),
         })
         .collect();
-    let mut tasks: Vec<&str> = Vec::new();
+    // Each task's colour by its name's place among the round's tasks, not
+    // by where its first job stands in the plan: a re-plan reorders the
+    // jobs, and a task's bars should not change colour with it.
+    let mut tasks: Vec<&str> = state.jobs.iter().map(|j| j.task.as_str()).collect();
+    tasks.sort_unstable();
+    tasks.dedup();
     for job in &state.jobs {
-        let task = job.task.as_str();
-        let colour_index = tasks.iter().position(|t| *t == task).unwrap_or_else(|| {
-            tasks.push(task);
-            tasks.len() - 1
-        });
+        let colour_index = tasks.binary_search(&job.task.as_str()).unwrap_or(0);
         let what = match job.state {
             JobState::Planned => "planned",
             JobState::Started => "started",
@@ -192,16 +195,28 @@ pub fn live_html(signed: &Signed, view: &LiveView, message: Option<&str>) -> Str
                             button.big.start type="submit" { "Start round " (live.round) }
                         }
                     }
-                    div.chart { (PreEscaped(gantt(live))) }
+                    // The deadlines before the chart, those at risk as a
+                    // banner: on a tablet they are what must not scroll away.
                     @if !live.deadlines.is_empty() {
-                        h2 { "Deadlines" }
-                        ul.deadlines {
+                        ul.deadlines aria-label="deadlines" {
                             @for d in &live.deadlines {
-                                li class=[(!d.met).then_some("at-risk")] {
-                                    "Deadline " (d.index) ": probability of missing it "
+                                li class=[(!d.met).then_some("at-risk")] role=[(!d.met).then_some("alert")] {
+                                    @if !d.met { strong { "AT RISK: " } }
+                                    "Deadline " (d.constraint) ": probability of missing it "
                                     (format!("{:.3}", d.p_miss)) ", its share " (format!("{:.3}", d.risk))
-                                    @if !d.met { " — AT RISK" }
                                 }
+                            }
+                        }
+                    }
+                    div.chart { (PreEscaped(gantt(live))) }
+                    // The re-plans above the jobs, so that a change of plan
+                    // is seen without scrolling past every job.
+                    @if !live.replans.is_empty() {
+                        h2 { "Re-plans" }
+                        ul.replans {
+                            @for r in &live.replans {
+                                li { (format!("{:.0}", r.at)) " s: " (r.reason)
+                                     @if !r.changed { " (the plan stood)" } }
                             }
                         }
                     }
@@ -225,15 +240,6 @@ pub fn live_html(signed: &Signed, view: &LiveView, message: Option<&str>) -> Str
                                         }
                                     }
                                 }
-                            }
-                        }
-                    }
-                    @if !live.replans.is_empty() {
-                        h2 { "Re-plans" }
-                        ul.replans {
-                            @for r in &live.replans {
-                                li { (format!("{:.0}", r.at)) " s: " (r.reason)
-                                     @if !r.changed { " (the plan stood)" } }
                             }
                         }
                     }

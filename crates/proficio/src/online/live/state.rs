@@ -47,10 +47,13 @@ pub struct LiveJob {
 }
 
 /// One deadline of a live round.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LiveDeadline {
     /// Its place in the problem's list.
     pub index: usize,
+    /// The deadline in words (`build-robot#1 by 900`), as the problem
+    /// describes it, so that a page can say which deadline is at risk.
+    pub constraint: String,
     /// The bound's probability that it is missed, given what has happened
     /// (0 or 1 once the round is recorded: whether it was).
     pub p_miss: f64,
@@ -126,6 +129,7 @@ impl Outlook {
                 .iter()
                 .map(|d| LiveDeadline {
                     index: d.index,
+                    constraint: describe(session, d.index),
                     p_miss: d.p_miss,
                     risk: d.risk,
                     met: d.met,
@@ -174,6 +178,7 @@ impl Outlook {
                 .enumerate()
                 .map(|(index, (&p_miss, &risk))| LiveDeadline {
                     index,
+                    constraint: describe(session, index),
                     p_miss,
                     risk,
                     met: p_miss <= risk,
@@ -187,6 +192,12 @@ impl Outlook {
             },
         }
     }
+}
+
+/// Deadline `index` of the session's problem in words.
+fn describe(session: &Session, index: usize) -> String {
+    let problem = session.problem();
+    problem.describe_deadline(&problem.deadlines()[index])
 }
 
 impl LiveRound {

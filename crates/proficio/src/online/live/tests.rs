@@ -582,6 +582,8 @@ fn a_start_that_puts_a_deadline_at_risk_calls_for_a_re_plan() {
     assert!(reason.starts_with("deadline 0"), "{reason}");
     let state = live.state(&session, 800.0).unwrap();
     assert!(!state.deadlines[0].met, "{:?}", state.deadlines);
+    // The page says which deadline it is.
+    assert_eq!(state.deadlines[0].constraint, format!("{build} by 900"));
 }
 
 #[test]
