@@ -16,9 +16,21 @@
 //! phase's wall time) and p50/p99 latency (from sending the request to the
 //! whole body received, on the client, over loopback).
 //!
-//! `cargo bench -p proficio-console --bench load` runs it in full (one to two
-//! minutes a store in release on 2 cores); without `--bench` (as `cargo test
-//! --benches` runs it) a tiny smoke pass checks it works.
+//! Then, on a fresh server and database of each store, [`LIVE_ROUNDS`] live
+//! rounds run at once: each session's round is started a day ago (`ago`), so
+//! that its team's times have passed, and a team (`common::Team`: every job
+//! in plan order at its expected duration, each agent's jobs in turn after
+//! their predecessors) posts one event a second to it
+//! (`POST /api/sessions/{id}/rounds/{n}/events` with its `at`), starting the
+//! next round when one is recorded. The sessions begin one after another
+//! over the time of one round (24 s), then all run together. The report gives the event posts' p50
+//! and p99: `event` for those that only apply an event (with the live state
+//! they answer), `last` for those that finish a round (which records it and
+//! plans the next round, a search).
+//!
+//! `cargo bench -p proficio-console --bench load` runs it in full (two to
+//! three minutes a store in release on 2 cores); without `--bench` (as `cargo
+//! test --benches` runs it) a tiny smoke pass checks it works.
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -32,7 +44,7 @@ use serde_json::{Value, json};
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use common::LEGO;
+use common::{LEGO, Team};
 
 /// Sessions per concurrency level.
 const SESSIONS: usize = 32;
@@ -40,6 +52,9 @@ const SESSIONS: usize = 32;
 const GENERATIONS: usize = 20;
 /// Rounds of each session (more than any session is recorded in the loop).
 const ROUNDS: u32 = 20;
+
+/// Live rounds running at once.
+const LIVE_ROUNDS: usize = 50;
 
 /// How much one run does.
 #[derive(Clone, Copy)]
@@ -49,6 +64,12 @@ struct Bounds {
     records: usize,
     reads: usize,
     cap: Duration,
+    /// Live rounds at once, events each session posts (every round of the
+    /// cell has 24: a start and a finish per job), and the time between two
+    /// posts of one session.
+    live_rounds: usize,
+    live_events: usize,
+    pace: Duration,
 }
 
 const FULL: Bounds = Bounds {
@@ -57,6 +78,9 @@ const FULL: Bounds = Bounds {
     records: 320,
     reads: 10_000,
     cap: Duration::from_secs(20),
+    live_rounds: LIVE_ROUNDS,
+    live_events: 72,
+    pace: Duration::from_secs(1),
 };
 
 const SMOKE: Bounds = Bounds {
@@ -65,6 +89,9 @@ const SMOKE: Bounds = Bounds {
     records: 2,
     reads: 10,
     cap: Duration::from_secs(5),
+    live_rounds: 2,
+    live_events: 26,
+    pace: Duration::from_millis(10),
 };
 
 /// One time per job of the view's open round.
@@ -91,6 +118,10 @@ impl Figures {
     fn print(&mut self, store: &str, operation: &str, clients: usize) {
         self.latencies.sort_unstable();
         let n = self.latencies.len();
+        if n == 0 {
+            println!("{store:<8} {operation:<6} {clients:>7} {n:>8} (none within the cap)");
+            return;
+        }
         let quantile = |q: f64| {
             let rank = ((q * n as f64).ceil() as usize).clamp(1, n);
             self.latencies[rank - 1]
@@ -312,6 +343,138 @@ async fn run_level(base: String, bounds: Bounds, clients: usize) -> (Figures, Fi
     (records, reads)
 }
 
+/// Posts `body` to `url`: the latency and the answer (which must be 200).
+async fn post_timed(client: &reqwest::Client, url: &str, body: &Value) -> (Duration, Value) {
+    let sent = Instant::now();
+    let response = client.post(url).json(body).send().await.unwrap();
+    let status = response.status();
+    let bytes = response.bytes().await.unwrap();
+    let took = sent.elapsed();
+    assert_eq!(status, 200, "{url}: {}", String::from_utf8_lossy(&bytes));
+    (took, serde_json::from_slice(&bytes).unwrap())
+}
+
+/// What one session's live rounds measured.
+#[derive(Default)]
+struct LiveFigures {
+    /// The posts that only applied an event.
+    applied: Vec<Duration>,
+    /// The posts that finished a round.
+    last: Vec<Duration>,
+    /// The re-plans the events made.
+    replans: usize,
+}
+
+/// One session's live rounds: a day-old start, then its team's events one
+/// per `pace` until `events` are posted or `deadline` passes, the next round
+/// started whenever one is recorded.
+async fn live_session(
+    client: reqwest::Client,
+    base: String,
+    id: i64,
+    bounds: Bounds,
+    delay: Duration,
+    deadline: Instant,
+) -> LiveFigures {
+    let start = |round: u64| format!("{base}/api/sessions/{id}/rounds/{round}/start");
+    let ago = json!({"ago": 86_400});
+    let (_, mut state) = post_timed(&client, &start(1), &ago).await;
+    let mut team = Team::default();
+    let mut figures = LiveFigures::default();
+    tokio::time::sleep(delay).await;
+    let mut ticks = tokio::time::interval(bounds.pace);
+    // The first tick is at once; the rest one pace apart, later ones
+    // delayed (not bunched) when a post took longer than the pace.
+    ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    for _ in 0..bounds.live_events {
+        ticks.tick().await;
+        if Instant::now() >= deadline {
+            break;
+        }
+        let round = state["round"].as_u64().unwrap();
+        let Some(event) = team.next(&state) else {
+            panic!("session {id}: round {round} has no next event: {state}");
+        };
+        let url = format!("{base}/api/sessions/{id}/rounds/{round}/events");
+        let (took, answer) = post_timed(&client, &url, &event).await;
+        let replans = |state: &Value| state["replans"].as_array().map_or(0, Vec::len);
+        figures.replans += replans(&answer) - replans(&state);
+        if answer["recorded"] == true {
+            figures.last.push(took);
+            // The next round, started a day ago too, with a fresh team.
+            (_, state) = post_timed(&client, &start(round + 1), &ago).await;
+            team = Team::default();
+        } else {
+            figures.applied.push(took);
+            state = answer;
+        }
+    }
+    figures
+}
+
+/// The live phase on a fresh server: [`Bounds::live_rounds`] sessions, each
+/// running its rounds live at once. The event posts that only applied an
+/// event, those that finished a round, and the re-plans made.
+async fn run_live(base: String, bounds: Bounds) -> (Figures, Figures, usize) {
+    let client = reqwest::Client::new();
+    let lego: Value = serde_json::from_str(LEGO).unwrap();
+    let mut ids = Vec::new();
+    for i in 0..bounds.live_rounds {
+        let body = json!({"problem": lego, "strategy": "explore-exploit", "rounds": ROUNDS,
+                          "name": format!("live {i}"), "generations": GENERATIONS, "seed": i});
+        let response = client
+            .post(format!("{base}/api/sessions"))
+            .json(&body)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(response.status(), 201);
+        let view: Value = response.json().await.unwrap();
+        ids.push(view["id"].as_i64().unwrap());
+    }
+    // The sessions start one after another over the time of one round (a
+    // start and a finish per job), as a lab's teams would: started together,
+    // every round would end in the same second, each end with its search.
+    let round = bounds.pace * 2 * lego["jobs"].as_array().unwrap().len() as u32;
+    let started = Instant::now();
+    // Long enough for every event at its pace, and a margin for queueing.
+    let deadline = started + round + bounds.pace * bounds.live_events as u32 * 2 + bounds.cap;
+    let handles: Vec<_> = ids
+        .iter()
+        .enumerate()
+        .map(|(i, &id)| {
+            let delay = round * i as u32 / bounds.live_rounds as u32;
+            tokio::spawn(live_session(
+                client.clone(),
+                base.clone(),
+                id,
+                bounds,
+                delay,
+                deadline,
+            ))
+        })
+        .collect();
+    let mut all = LiveFigures::default();
+    for handle in handles {
+        let figures = handle.await.unwrap();
+        all.applied.extend(figures.applied);
+        all.last.extend(figures.last);
+        all.replans += figures.replans;
+    }
+    let wall = started.elapsed();
+    (
+        Figures {
+            latencies: all.applied,
+            wall,
+        },
+        Figures {
+            latencies: all.last,
+            wall,
+        },
+        all.replans,
+    )
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let bounds = if args.iter().any(|a| a == "--bench") {
@@ -356,7 +519,7 @@ fn main() {
         "{:<8} {:<6} {:>7} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10}",
         "store", "op", "clients", "requests", "wall", "req/s", "p50", "p99", "mean"
     );
-    for backend in backends {
+    for &backend in &backends {
         for &c in bounds.concurrency {
             let server = Server::start(Database::new(backend, postgres.as_deref()));
             let (mut records, mut reads) =
@@ -365,5 +528,21 @@ fn main() {
             records.print(backend.name(), "record", c);
             reads.print(backend.name(), "read", c);
         }
+    }
+    println!(
+        "live rounds: {} at once, one event every {:?} each ({} per session at most)",
+        bounds.live_rounds, bounds.pace, bounds.live_events
+    );
+    for &backend in &backends {
+        let server = Server::start(Database::new(backend, postgres.as_deref()));
+        let (mut applied, mut last, replans) =
+            clients.block_on(run_live(server.base.clone(), bounds));
+        server.stop();
+        applied.print(backend.name(), "event", bounds.live_rounds);
+        last.print(backend.name(), "last", bounds.live_rounds);
+        println!(
+            "{:<8} re-plans made by the events: {replans}",
+            backend.name()
+        );
     }
 }
