@@ -95,7 +95,8 @@
 //! `se` is `None` when `l''` is not negative (a flat profile). At a boundary
 //! the interval `tau^ +- se` is one-sided.
 //!
-//! Measured (`tests::the_standard_error_is_calibrated`, 200 populations each of
+//! Measured (`PROFICIO_CALIBRATION_RUNS=200 cargo test --release -p proficio --lib
+//! the_standard_error_is_calibrated -- --nocapture`, 200 populations each of
 //! 30 people doing 6 repetitions of 4 tasks, people's `c`, `k`, `beta` at each
 //! task differing by log-normal factors of sd 0.15, 0.25 and 0.2, noise sd 6 s
 //! on durations of about 60 to 140 s):
@@ -714,21 +715,26 @@ mod tests {
             .collect()
     }
 
-    /// The calibration of the standard error quoted in the module documentation.
+    /// The calibration of the standard error quoted in the module
+    /// documentation, on 80 populations per row (about 20 s in the test
+    /// build); `PROFICIO_CALIBRATION_RUNS=200` repeats the documented study.
     #[test]
-    #[ignore = "a simulation study, slow in debug builds: \
-                cargo test --release -p proficio --lib transfer -- --ignored --nocapture"]
     fn the_standard_error_is_calibrated() {
-        for (order, tau, spread) in [
-            (Order::Interleaved, 0.5, 0.0),
-            (Order::Interleaved, 0.5, 1.0),
-            (Order::Interleaved, 0.5, 2.0),
-            (Order::Interleaved, 0.2, 1.0),
-            (Order::Interleaved, 0.0, 1.0),
-            (Order::Counterbalanced, 0.5, 1.0),
-            (Order::Counterbalanced, 0.5, 2.0),
+        let populations = std::env::var("PROFICIO_CALIBRATION_RUNS")
+            .ok()
+            .and_then(|runs| runs.parse().ok())
+            .unwrap_or(80);
+        // Each row with the coverage the 200-population study measured.
+        for (order, tau, spread, studied) in [
+            (Order::Interleaved, 0.5, 0.0, 0.945),
+            (Order::Interleaved, 0.5, 1.0, 0.945),
+            (Order::Interleaved, 0.5, 2.0, 0.925),
+            (Order::Interleaved, 0.2, 1.0, 0.945),
+            (Order::Interleaved, 0.0, 1.0, 0.965),
+            (Order::Counterbalanced, 0.5, 1.0, 0.94),
+            (Order::Counterbalanced, 0.5, 2.0, 0.905),
         ] {
-            let runs = z_scores(tau, spread, order, 200);
+            let runs = z_scores(tau, spread, order, populations);
             let inside: Vec<&(f64, f64, f64)> =
                 runs.iter().filter(|r| r.0 > 0.0 && r.0 < 1.0).collect();
             let n = inside.len() as f64;
@@ -754,11 +760,19 @@ mod tests {
                 runs.len(),
                 100.0 * cover
             );
+            // The coverage within three binomial standard errors of the
+            // study's, and the errors' sd (whose standard error is about
+            // sd / sqrt(2 n)) within three of 1.1.
+            let binomial = (studied * (1.0 - studied) / runs.len() as f64).sqrt();
             assert!(
-                cover > 0.85,
+                cover > studied - 3.0 * binomial,
                 "{order:?} {tau} {spread}: sd {sd}, cover {cover}"
             );
-            assert!(tau == 0.0 || sd < 1.3, "{order:?} {tau} {spread}: sd {sd}");
+            let limit = 1.1 * (1.0 + 3.0 / (2.0 * n).sqrt());
+            assert!(
+                tau == 0.0 || sd < limit,
+                "{order:?} {tau} {spread}: sd {sd} over {limit}"
+            );
         }
     }
 
