@@ -275,6 +275,9 @@ impl Budget {
             coarse: false,
             eta,
             z_low: -inverse_sf(eta),
+            // A hair inside the level where the survival is `eta`, so that
+            // rounding never rejects a level that the tails would accept.
+            z_fast: inverse_sf(eta) - 1e-6,
             z_start: std::array::from_fn(|m| inverse_sf(eta / m.max(1) as f64)),
         }
     }
@@ -295,6 +298,9 @@ struct Budget {
     eta: f64,
     /// `Phi^-1(eta)`, the level of the lower end of a max's interval.
     z_low: f64,
+    /// Just below `Phi^-1(1 - eta)`: an input closer than this many of its
+    /// sds under a fast-path level has a survival above `eta` there.
+    z_fast: f64,
     /// `Phi^-1(1 - eta / m)` for `m` inputs (index `m`), where Newton starts.
     z_start: [f64; 6],
 }
@@ -349,19 +355,7 @@ fn raise_to_floor(
     floor: f64,
     budget: &Budget,
 ) -> (Gaussian, LowerPath, f64) {
-    let low_sd = low.var.sqrt();
-    let (delta, charge) = if low_sd > 0.0 {
-        let level = low.quantile_low(budget.z_low);
-        if floor <= level {
-            (0.0, low.below(floor))
-        } else {
-            (floor - level, (budget.eta + low.clamp_mass).min(1.0))
-        }
-    } else if floor <= low.mean {
-        (0.0, low.clamp_mass)
-    } else {
-        (floor - low.mean, low.clamp_mass)
-    };
+    let (delta, charge) = floor_shift(&low, floor, budget, || low.below(floor));
     // The constant is itself a lower path; keep whichever is higher at the
     // budget's level.
     let low = if low.quantile_low(budget.z_low) >= floor {
@@ -377,6 +371,29 @@ fn raise_to_floor(
         low,
         charge,
     )
+}
+
+/// The shift `delta` and the charge of [`raise_to_floor`], with `below`
+/// giving `low.below(floor)` (read only when the floor lies under the lower
+/// path's budget level), so that a pass can pass a tail computed once a run.
+fn floor_shift(
+    low: &LowerPath,
+    floor: f64,
+    budget: &Budget,
+    below: impl FnOnce() -> f64,
+) -> (f64, f64) {
+    if low.var.sqrt() > 0.0 {
+        let level = low.quantile_low(budget.z_low);
+        if floor <= level {
+            (0.0, below())
+        } else {
+            (floor - level, (budget.eta + low.clamp_mass).min(1.0))
+        }
+    } else if floor <= low.mean {
+        (0.0, low.clamp_mass)
+    } else {
+        (floor - low.mean, low.clamp_mass)
+    }
 }
 
 /// [`bound_max`] for inputs that all have a positive spread.
@@ -414,8 +431,20 @@ fn bound_max_random(inputs: &[Input], budget: &Budget) -> (Gaussian, LowerPath, 
             (leader.low.mean, 0.0)
         };
         let mut charge = below + leader.low.clamp_mass;
+        // A level fails once its charge exceeds the budget, and it does when
+        // one input lies below `c` by less than `z_fast` of its sds (its
+        // survival there is then above `eta`): neither needs the remaining
+        // tails. A level that succeeds sums all of them in the same order, so
+        // the charge taken is the same to the bit.
         for (i, x) in inputs.iter().enumerate() {
+            if charge > budget.eta {
+                break;
+            }
             if i != lead {
+                if x.sd > 0.0 && c - x.mean < budget.z_fast * x.sd {
+                    charge = f64::INFINITY;
+                    break;
+                }
                 charge += x.survival(c);
             }
         }
@@ -491,6 +520,26 @@ fn bound_max_random(inputs: &[Input], budget: &Budget) -> (Gaussian, LowerPath, 
     )
 }
 
+/// The tails of a random duration `clamp(N(m, sd^2), lo, hi)` that a pass
+/// charges: they depend on the job alone, not on the pass's budget, so a run
+/// computes them once for its two passes (two `exp` per job saved).
+#[derive(Clone, Copy, Debug, Default)]
+struct DurationTails {
+    /// `P(N < lo)`, rounded up (as [`LowerPath::below`] gives it).
+    below_lo: f64,
+    /// `P(N > hi)`, rounded up; 0 without an upper clamp.
+    above_hi: f64,
+}
+
+/// A random duration's normal draw `N(m, sd^2)` as a lower path of its own.
+fn duration_path(m: f64, sd: f64) -> LowerPath {
+    LowerPath {
+        mean: m,
+        var: sd * sd,
+        clamp_mass: 0.0,
+    }
+}
+
 /// Reusable buffers, so that repeated evaluations (as in a search) allocate nothing.
 #[derive(Clone, Debug, Default)]
 pub struct BoundWorkspace {
@@ -498,6 +547,9 @@ pub struct BoundWorkspace {
     finish_low: Vec<LowerPath>,
     start_low: Vec<LowerPath>,
     inputs: Vec<Input>,
+    /// Per slot, the two tails of its duration that every pass charges the
+    /// same way: `P(N < lo)` and `P(N > hi)` rounded up ([`DurationTails`]).
+    tails: Vec<DurationTails>,
     /// The last jobs' finishes, the inputs of the makespan's max.
     sinks: Vec<Input>,
     /// Each deadline's miss probability in the modified system, after
@@ -703,6 +755,7 @@ impl BoundWorkspace {
     ) -> BoundSummary {
         let budget_total = config.budget * risk;
         let candidates = candidates(plan);
+        self.prepare(plan);
         let eta_first = budget_total / (2.0 * candidates as f64);
         if !config.refine {
             let (charge, makespan) = self.pass(plan, &Budget::new(eta_first));
@@ -726,6 +779,27 @@ impl BoundWorkspace {
         }
         let (charge, makespan) = self.pass(plan, &Budget::new(eta_first));
         self.summarise(plan, risk, charge, makespan, report)
+    }
+
+    /// The per-slot duration tails of `plan` ([`DurationTails`]), which
+    /// [`BoundWorkspace::pass`] reads.
+    fn prepare(&mut self, plan: &Plan) {
+        let (means, sds, mins, maxs) = (plan.curve_means(), plan.sds(), plan.mins(), plan.maxs());
+        self.tails.clear();
+        self.tails.extend((0..plan.len()).map(|s| {
+            let (m, sd, lo, hi) = (means[s], sds[s], mins[s], maxs[s]);
+            if !(sd > 0.0 && m.is_finite() && lo < hi) {
+                return DurationTails::default();
+            }
+            DurationTails {
+                below_lo: duration_path(m, sd).below(lo),
+                above_hi: if hi.is_finite() {
+                    sf_upper((hi - m) / sd)
+                } else {
+                    0.0
+                },
+            }
+        }));
     }
 
     /// One topological pass with a fixed per-max budget: every slot's finish
@@ -763,24 +837,17 @@ impl BoundWorkspace {
             if sd > 0.0 && m.is_finite() && lo < hi {
                 // The duration is at most max(N, lo) (the upper clamp only
                 // shortens it): N itself, charged with the clamped mass when
-                // that is small, else N shifted just enough (`raise_to_floor`).
-                let floor = Gaussian {
-                    mean: m,
-                    var: sd * sd,
-                };
-                let path = LowerPath {
-                    mean: m,
-                    var: sd * sd,
-                    clamp_mass: 0.0,
-                };
-                let (d, _, c) = raise_to_floor(floor, path, lo, budget);
+                // that is small, else N shifted just enough (`floor_shift`
+                // for the path `N` itself, with its tail computed once a run).
+                let tails = self.tails[s];
+                let (delta, c) = floor_shift(&duration_path(m, sd), lo, budget, || tails.below_lo);
                 charge += c;
-                g.mean += d.mean;
-                g.var += d.var;
+                g.mean += m + delta;
+                g.var += sd * sd;
                 low.mean += m;
                 low.var += sd * sd;
                 if hi.is_finite() {
-                    low.clamp_mass += sf_upper((hi - m) / sd);
+                    low.clamp_mass += tails.above_hi;
                 }
             } else {
                 let d = m.clamp(lo, hi);
@@ -938,8 +1005,10 @@ pub const MOMENT_RISKS: [f64; 4] = [0.3, 0.05, 1e-3, 1e-9];
 /// evaluation's own at that risk (so that it costs nothing there). Measured
 /// on generated problems of 25 to 400 jobs (4 seeds each, Monte Carlo with
 /// 50,000 samples), its mean bound is +0.7% to +4.7% above the Monte Carlo
-/// mean, against +0.4% to +4.3% with a second pass at 1e-3 (which costs
-/// about half the evaluation again) and +0.3% to +3.6% with [`MOMENT_RISKS`].
+/// mean on 64 grid points, against +0.4% to +4.3% with a second pass at 1e-3
+/// (which costs about half the evaluation again) and +0.3% to +3.6% with
+/// [`MOMENT_RISKS`]; the default's 32 points add 0.1 to 0.3 points of per
+/// cent ([`FAST_MOMENT_NODES`]).
 pub const FAST_MOMENT_RISKS: [f64; 1] = [0.05];
 
 /// How the makespan's moment bounds are computed. Both are upper bounds of the
@@ -952,16 +1021,35 @@ pub enum Moments {
     #[default]
     Fast,
     /// Refined passes at all [`MOMENT_RISKS`] on [`TIGHT_MOMENT_NODES`]
-    /// points: tighter by a few tenths of a per cent of the mean, at about
-    /// ten times the cost.
+    /// points: tighter by a few tenths of a per cent of the mean and a
+    /// quarter to two fifths of the sd, at tens of times the cost (2.9 ms against
+    /// 46 us at 100 jobs x 3 agents).
     Tight,
 }
 
-/// Grid points of the moment integrals with [`Moments::Fast`].
-pub const FAST_MOMENT_NODES: usize = 64;
+/// Grid points of each moment integral with [`Moments::Fast`]: 8 evenly
+/// spaced per segment, the rest where the Riemann sums' gap is widest
+/// (`adaptive_nodes`). Against 64 points (16 evenly spaced per segment),
+/// measured on the generated problems of [`FAST_MOMENT_RISKS`] with
+/// earliest-deadline-first schedules and on the LEGO cell, the mean's bound
+/// rises by 0.1 to 0.3 points of per cent of the Monte Carlo mean (to +0.6% to
+/// +4.8% above it) and the sd's by 4% to 9% (to 1.55 to 9.4 times the Monte
+/// Carlo sd), and the whole default evaluation at 100 jobs x 3 agents takes
+/// about 46 us instead of 55 us: the moments were a third of it.
+pub const FAST_MOMENT_NODES: usize = 32;
 
 /// Grid points of the moment integrals with [`Moments::Tight`].
 pub const TIGHT_MOMENT_NODES: usize = 4096;
+
+/// Evenly spaced grid points per segment before the adaptive ones:
+/// [`Moments::Fast`] spends a quarter of its points on them, so that most go
+/// where the integrand falls fastest.
+const fn initial_nodes(moments: Moments) -> usize {
+    match moments {
+        Moments::Fast => 8,
+        Moments::Tight => 16,
+    }
+}
 
 /// The survival bound of one pass: `P(M > t) <= 1 - prod Phi_sink(t) + charge`.
 struct PassTail {
@@ -1229,7 +1317,8 @@ fn moments_with(
         .max(start);
     // The survival bound on a partition of [start, hard_end], most points in
     // the bulk; on each cell it is at most its value at the left end.
-    let upper = adaptive_nodes(&[start, bulk_end, hard_end], 16, nodes, survival);
+    let initial = initial_nodes(config.moments);
+    let upper = adaptive_nodes(&[start, bulk_end, hard_end], initial, nodes, survival);
 
     // The mean: 1 on [0, start], the left sum, the crude tail's integral.
     let mut mean = start;
@@ -1252,7 +1341,7 @@ fn moments_with(
         .map(|l| l.mean - 12.0 * l.var.sqrt())
         .fold(0.0, f64::max)
         .min(nominal);
-    let lower = adaptive_nodes(&[floor, mean], 16, nodes, below);
+    let lower = adaptive_nodes(&[floor, mean], initial, nodes, below);
     let second_moment = |c: f64| {
         let mut total = (start - c).max(0.0).powi(2);
         for cell in upper.windows(2) {
@@ -1396,6 +1485,7 @@ mod tests {
                 let eta = BoundConfig::default().budget * problem.risk()
                     / (2.0 * candidates(&plan) as f64);
                 let exact = Budget::new(eta);
+                workspace.prepare(&plan);
                 workspace.pass(&plan, &exact);
                 let mut coarse = Budget::new(eta);
                 coarse.coarse = true;
