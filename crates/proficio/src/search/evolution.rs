@@ -162,7 +162,7 @@ pub struct Evolution {
     /// (`None`: mutations only).
     pub repair: Option<Repair>,
     /// While the best schedule misses a deadline, a repair aimed at it
-    /// ([`rescue_neighbourhood`]); `None`: none.
+    /// ([`rescue_neighbourhood`] and [`rescue_window`] in turn); `None`: none.
     pub rescue: Option<Repair>,
 }
 
@@ -843,16 +843,18 @@ impl Evolution {
 }
 
 impl Evolution {
-    /// One repair of `best` aimed at the deadline it misses most
-    /// ([`rescue_neighbourhood`]), within the search's deadline.
+    /// One repair of `best` aimed at the deadline it misses most, within the
+    /// search's deadline: [`rescue_window`] when `wide`, else
+    /// [`rescue_neighbourhood`].
     fn rescued(
         &self,
         problem: &SearchProblem<'_>,
         best: &Candidate,
         rescue: &Repair,
+        wide: bool,
     ) -> Option<Vec<Vec<JobId>>> {
         let config = self.repair_config(problem, rescue)?;
-        let free = rescue_neighbourhood(problem, &best.schedule, rescue.size)?;
+        let free = rescue_free(problem, &best.schedule, rescue.size, wide)?;
         cp::rescue(problem.problem, &best.schedule, &free, &config)
             .map(|schedule| schedule.lists().to_vec())
     }
@@ -875,6 +877,36 @@ pub fn rescue_neighbourhood(
     schedule: &Schedule,
     size: usize,
 ) -> Option<Vec<JobId>> {
+    rescue_free(problem, schedule, size, false)
+}
+
+/// The jobs to free for the wider repair aimed at the deadline `schedule`
+/// misses most: the chain of [`rescue_neighbourhood`], then the jobs of
+/// *every* agent that start before the deadline's job finishes, nearest to
+/// it first, up to `size` jobs in all. `None` when every deadline is met.
+///
+/// Where several deadlines are tight, the job that misses one often cannot
+/// move to another agent without pushing that agent's early jobs past
+/// deadlines of their own: meeting them all takes a rearrangement of the
+/// beginning of the schedule across the team (on the HybridNet instance that
+/// showed it, four agents' first jobs trade places), which the chain's
+/// agents alone do not contain. The search alternates the two.
+pub fn rescue_window(
+    problem: &SearchProblem<'_>,
+    schedule: &Schedule,
+    size: usize,
+) -> Option<Vec<JobId>> {
+    rescue_free(problem, schedule, size, true)
+}
+
+/// The free set of [`rescue_neighbourhood`] (`every_agent` false) or
+/// [`rescue_window`] (true).
+fn rescue_free(
+    problem: &SearchProblem<'_>,
+    schedule: &Schedule,
+    size: usize,
+    every_agent: bool,
+) -> Option<Vec<JobId>> {
     let plan = crate::timing::Plan::new(problem.problem, schedule);
     let mut scorer = Scorer::default();
     let score = scorer.score_plan(problem.problem, schedule, &plan, &problem.objective);
@@ -896,7 +928,13 @@ pub fn rescue_neighbourhood(
     let mut free = chain_into(&plan, start, finish, slot);
     free.truncate(size.max(1));
     let by = finish[slot];
-    let mut agents: Vec<crate::ids::AgentId> = free.iter().map(|&j| schedule.agent_of(j)).collect();
+    let mut agents: Vec<crate::ids::AgentId> = if every_agent {
+        (0..problem.problem.agents().len())
+            .map(crate::ids::AgentId::from_index)
+            .collect()
+    } else {
+        free.iter().map(|&j| schedule.agent_of(j)).collect()
+    };
     agents.sort();
     agents.dedup();
     let mut around: Vec<(f64, JobId)> = agents
@@ -1008,7 +1046,10 @@ impl SearchMethod for Evolution {
             && !state.best().score.robust
             && state.generation.is_multiple_of(rescue.every.max(1))
         {
-            children.extend(self.rescued(problem, state.best(), &rescue));
+            // Every other rescue frees the beginning of every agent's list
+            // rather than the chain's agents' only.
+            let wide = (state.generation / rescue.every.max(1)) % 2 == 1;
+            children.extend(self.rescued(problem, state.best(), &rescue, wide));
         }
         // Screen only once the population is full of robust schedules: then a
         // child must beat the worst of them to enter.
@@ -1053,20 +1094,54 @@ mod tests {
         }
     }
 
-    /// Two people who each take 10 s a job, six jobs, and a deadline that
-    /// only the first job on an agent can meet: job `j6` by 12 s.
-    fn one_tight_deadline() -> Problem {
-        Problem::from_json(
-            r#"{"version": 1, "risk": 0.05,
-                "agents": [{"id": "a", "kind": "human"}, {"id": "b", "kind": "human"}],
-                "skills": [{"agent": "a", "task": "t", "c": 10, "k": 0, "beta": 0, "sd": 0},
-                           {"agent": "b", "task": "t", "c": 10, "k": 0, "beta": 0, "sd": 0}],
-                "jobs": [{"id": "j1", "task": "t"}, {"id": "j2", "task": "t"},
-                         {"id": "j3", "task": "t"}, {"id": "j4", "task": "t"},
-                         {"id": "j5", "task": "t"}, {"id": "j6", "task": "t"}],
-                "deadlines": [{"job": "j6", "by": 12}]}"#,
-        )
+    /// A deterministic problem of two people, `a` and `b`, who take 10 s a
+    /// job of task `t`, with more `skills`, and the `jobs` and `deadlines`
+    /// given (JSON lists' insides).
+    fn two_people(skills: &str, jobs: &str, deadlines: &str) -> Problem {
+        Problem::from_json(&format!(
+            r#"{{"version": 1, "risk": 0.05,
+                "agents": [{{"id": "a", "kind": "human"}}, {{"id": "b", "kind": "human"}}],
+                "skills": [{{"agent": "a", "task": "t", "c": 10, "k": 0, "beta": 0, "sd": 0}},
+                           {{"agent": "b", "task": "t", "c": 10, "k": 0, "beta": 0, "sd": 0}}{skills}],
+                "jobs": [{jobs}], "deadlines": [{deadlines}]}}"#
+        ))
         .unwrap()
+    }
+
+    /// The schedule of `problem` whose agents' lists are the jobs named.
+    fn schedule_of(problem: &Problem, lists: &[&[&str]]) -> Schedule {
+        let lists = lists
+            .iter()
+            .map(|list| {
+                list.iter()
+                    .map(|name| problem.job_by_name(name).unwrap())
+                    .collect()
+            })
+            .collect();
+        Schedule::new(problem, lists).unwrap()
+    }
+
+    /// The CP engine's settings of the rescue tests: a rescue's step limit,
+    /// and time enough for it on any machine.
+    fn rescue_config() -> CpConfig {
+        CpConfig {
+            durations: Surrogate::Mean,
+            time_limit: Duration::from_secs(5),
+            warm_start: None,
+            pinned: Vec::new(),
+            step_limit: Some(3_000),
+        }
+    }
+
+    /// Two people, six jobs, and a deadline that only the first job on an
+    /// agent can meet: job `j6` by 12 s.
+    fn one_tight_deadline() -> Problem {
+        two_people(
+            "",
+            r#"{"id": "j1", "task": "t"}, {"id": "j2", "task": "t"}, {"id": "j3", "task": "t"},
+               {"id": "j4", "task": "t"}, {"id": "j5", "task": "t"}, {"id": "j6", "task": "t"}"#,
+            r#"{"job": "j6", "by": 12}"#,
+        )
     }
 
     #[test]
@@ -1074,14 +1149,7 @@ mod tests {
         let problem = one_tight_deadline();
         let job = |name: &str| problem.job_by_name(name).unwrap();
         // a: j1 j2 j3; b: j4 j5 j6, so j6 finishes at 30 s.
-        let missing = Schedule::new(
-            &problem,
-            vec![
-                vec![job("j1"), job("j2"), job("j3")],
-                vec![job("j4"), job("j5"), job("j6")],
-            ],
-        )
-        .unwrap();
+        let missing = schedule_of(&problem, &[&["j1", "j2", "j3"], &["j4", "j5", "j6"]]);
         let sp = unpinned(&problem);
         let free = rescue_neighbourhood(&sp, &missing, 16).unwrap();
         // The chain into j6 is b's list: j6, j5, j4 (a's jobs do not hold it up).
@@ -1092,19 +1160,59 @@ mod tests {
             vec![job("j5"), job("j6")]
         );
         // The CP engine reorders the freed jobs so that j6 goes first.
-        let config = CpConfig {
-            durations: Surrogate::Mean,
-            time_limit: Duration::from_secs(5),
-            warm_start: None,
-            pinned: Vec::new(),
-            step_limit: Some(3_000),
-        };
-        let rescued = cp::rescue(&problem, &missing, &free, &config).unwrap();
+        let rescued = cp::rescue(&problem, &missing, &free, &rescue_config()).unwrap();
         assert_eq!(rescued.position_of(job("j6")), 0);
         let score = Scorer::default().score(&problem, &rescued, &sp.objective);
         assert!(score.robust);
         // A schedule that meets its deadlines needs no rescue.
         assert!(rescue_neighbourhood(&sp, &rescued, 16).is_none());
+    }
+
+    /// Two people, four jobs of 10 s (30 s for `x` on `b`), and four deadlines
+    /// that only one arrangement meets: `a: x q`, `b: p s`.
+    fn crossed_deadlines() -> Problem {
+        two_people(
+            r#", {"agent": "a", "task": "slow-on-b", "c": 10, "k": 0, "beta": 0, "sd": 0},
+                 {"agent": "b", "task": "slow-on-b", "c": 30, "k": 0, "beta": 0, "sd": 0}"#,
+            r#"{"id": "p", "task": "t"}, {"id": "q", "task": "t"}, {"id": "s", "task": "t"},
+               {"id": "x", "task": "slow-on-b"}"#,
+            r#"{"job": "x", "by": 10}, {"job": "p", "by": 10}, {"job": "q", "by": 20},
+               {"job": "s", "by": 20}"#,
+        )
+    }
+
+    #[test]
+    fn the_wide_rescue_frees_every_agent_where_the_chains_agents_cannot_meet_the_deadlines() {
+        let problem = crossed_deadlines();
+        let job = |name: &str| problem.job_by_name(name).unwrap();
+        // a: p x (x finishes at 20, due at 10); b: q s.
+        let missing = schedule_of(&problem, &[&["p", "x"], &["q", "s"]]);
+        let sp = unpinned(&problem);
+        let config = rescue_config();
+        // The chain into x is a's list. With b's order kept, p can go first on
+        // b only by pushing s past its deadline, and after x only past its
+        // own: no schedule of that neighbourhood meets them all.
+        let narrow = rescue_neighbourhood(&sp, &missing, 16).unwrap();
+        assert_eq!(narrow, vec![job("p"), job("x")]);
+        assert!(cp::rescue(&problem, &missing, &narrow, &config).is_none());
+        // Every job starts before x finishes, so the wide one frees them all,
+        // and the CP engine finds the one arrangement that meets every deadline.
+        let wide = rescue_window(&sp, &missing, 16).unwrap();
+        assert_eq!(wide, vec![job("p"), job("q"), job("s"), job("x")]);
+        let rescued = cp::rescue(&problem, &missing, &wide, &config).unwrap();
+        assert_eq!(rescued.lists()[0], vec![job("x"), job("q")]);
+        assert_eq!(rescued.lists()[1], vec![job("p"), job("s")]);
+        assert!(
+            Scorer::default()
+                .score(&problem, &rescued, &sp.objective)
+                .robust
+        );
+        // A size of 3 keeps the chain and the job that starts nearest x's finish.
+        assert_eq!(
+            rescue_window(&sp, &missing, 3).unwrap(),
+            vec![job("p"), job("s"), job("x")]
+        );
+        assert!(rescue_window(&sp, &rescued, 16).is_none());
     }
 
     #[test]

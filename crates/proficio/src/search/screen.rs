@@ -202,7 +202,15 @@ impl NominalScreen {
                 path.constant += spec.min;
             }
             self.path[j] = path;
-            quantile_below = quantile_below.max(path.quantile(self.z));
+            // The square root is needed only when this path's quantile may
+            // exceed the largest so far: `c + m + z sqrt(v) <= q` holds when
+            // `q - c - m >= 0` and `(q - c - m)^2 >= z^2 v` (`z` is positive
+            // below a risk of one half). Skipping it moves the maximum by a
+            // rounding at most, far inside the hair taken off at the end.
+            let room = quantile_below - path.constant - path.mean;
+            if !(self.z >= 0.0 && room >= 0.0 && room * room >= self.z * self.z * path.variance) {
+                quantile_below = quantile_below.max(path.quantile(self.z));
+            }
             let f = t + duration;
             self.finish[j] = f;
             makespan = makespan.max(f);

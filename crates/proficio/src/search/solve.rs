@@ -251,15 +251,16 @@ const REPAIR: Repair = Repair {
 
 /// Problems up to this many jobs get, while the search's best schedule
 /// misses a deadline, the CP engine's repair aimed at that deadline
-/// ([`crate::search::evolution::rescue_neighbourhood`]): on durations at
+/// ([`crate::search::evolution::rescue_neighbourhood`] and
+/// [`crate::search::evolution::rescue_window`] in turn): on durations at
 /// their means for a deterministic problem, padded to `mean + z sd` at the
 /// risk for a noisy one. Beyond it one CP model of the whole problem costs
 /// more than the few generations it would replace.
 pub const CP_RESCUE_JOBS: usize = 1_000;
 
 /// The rescue's settings: often (every 5 generations while a deadline is
-/// missed, none once the best meets them all), a chain and its agents'
-/// nearby jobs (up to 16), and the repair's solver limits.
+/// missed, none once the best meets them all), a chain and its agents' or
+/// every agent's nearby jobs (up to 16), and the repair's solver limits.
 const RESCUE_EVERY: usize = 5;
 const RESCUE_SIZE: usize = 16;
 

@@ -97,9 +97,13 @@
 //! `C <= best - 1`, re-times each solution and tightens the bound, until the
 //! assumption is refuted (the incumbent is optimal) or the time runs out. The
 //! warm start is the first incumbent: the solver only looks for strictly
-//! better schedules. Its lower bound, when time runs out, is the larger of the
-//! static bound (longest chain, work spread over the agents) and the bound
-//! propagated at the root.
+//! better schedules. A warm start that misses a deadline is none; the solver
+//! then tries its agents and start times first (pumpkin's warm-start brancher
+//! ahead of the default search, until the first solution), so that a rescue
+//! searches near the schedule it repairs (measured on HybridNet instances in
+//! `BENCHMARKS.md`, "HybridNet large test set"). Its lower
+//! bound, when time runs out, is the larger of the static bound (longest
+//! chain, work spread over the agents) and the bound propagated at the root.
 //!
 //! [`repair`] is large-neighbourhood search: the same model with every job
 //! outside `free` fixed to its agent and with its relative order on that agent

@@ -13,7 +13,8 @@ use super::CpError;
 use super::frame::Frame;
 use super::surrogate::Data;
 
-type Var = AffineView<DomainId>;
+/// The solver's integer variables as the model uses them.
+pub(super) type Var = AffineView<DomainId>;
 
 /// The CP model of the module documentation, built and ready to solve.
 pub(super) struct Model {

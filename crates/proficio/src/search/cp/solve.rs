@@ -7,9 +7,13 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::{Duration, Instant};
 
 use pumpkin_solver::conflict_resolvers::resolvers::ResolutionResolver;
+use pumpkin_solver::core::branching::Brancher;
+use pumpkin_solver::core::branching::branchers::dynamic_brancher::DynamicBrancher;
+use pumpkin_solver::core::branching::branchers::warm_start::WarmStart;
 use pumpkin_solver::core::predicate;
 use pumpkin_solver::core::results::{ProblemSolution, SatisfactionResultUnderAssumptions};
 use pumpkin_solver::core::termination::TimeBudget;
+use pumpkin_solver::core::variables::Literal;
 
 use crate::ids::JobId;
 use crate::model::Problem;
@@ -19,7 +23,7 @@ use crate::search::greedy::earliest_deadline_first;
 use crate::timing::Plan;
 
 use super::frame::Frame;
-use super::model::Model;
+use super::model::{Model, Var};
 use super::surrogate::Data;
 use super::{CpConfig, CpError, CpOutcome, check_schedule};
 
@@ -111,6 +115,39 @@ impl Run {
             },
         }
     }
+}
+
+/// The solver's first guesses: variables and the values to try for them.
+pub(super) type Hint = (Vec<Var>, Vec<i32>);
+
+/// The reference schedule as the solver's first guesses: each job on its
+/// reference agent, then each start at its reference time (earliest first),
+/// for pumpkin's warm-start brancher, which tries them in that order (skipping
+/// those that propagation has already decided) until its first solution.
+/// `None` when the reference cannot be timed on the surrogate.
+pub(super) fn phase_hint(
+    data: &Data,
+    reference: &Schedule,
+    start: &[Var],
+    x: &[Vec<(usize, Literal)>],
+) -> Option<Hint> {
+    let (s, _) = data.surrogate_times(reference.lists())?;
+    let mut vars = Vec::new();
+    let mut values = Vec::new();
+    for (j, options) in x.iter().enumerate().filter(|(_, o)| o.len() > 1) {
+        let agent = reference.agent_of(JobId::from_index(j)).index();
+        for &(a, lit) in options {
+            vars.push(lit.get_integer_variable());
+            values.push(i32::from(a == agent));
+        }
+    }
+    let mut order: Vec<usize> = (0..start.len()).collect();
+    order.sort_by_key(|&j| (s[j], j));
+    for j in order {
+        vars.push(start[j]);
+        values.push(i32::try_from(s[j]).ok()?);
+    }
+    Some((vars, values))
 }
 
 /// The schedule of `lists` re-timed, if it is valid and meets every deadline.
@@ -215,8 +252,23 @@ pub(super) fn run(
         c,
         ..
     } = model;
+    // A reference that misses a deadline is no incumbent, and the solver
+    // would start from nothing: its first guesses are then the reference's
+    // agents and times, so that it searches near the schedule it is to
+    // repair. (An incumbent's guesses would only rebuild the incumbent, which
+    // the bound `C <= best - 1` refutes.)
+    let hint = if best.is_none() {
+        phase_hint(&data, reference, &start, &x)
+    } else {
+        None
+    };
     let solved = catch_unwind(AssertUnwindSafe(|| {
-        let mut brancher = solver.default_brancher();
+        let mut branchers: Vec<Box<dyn Brancher>> = Vec::new();
+        if let Some((vars, values)) = hint {
+            branchers.push(Box::new(WarmStart::new(&vars, &values)));
+        }
+        branchers.push(Box::new(solver.default_brancher()));
+        let mut brancher = DynamicBrancher::new(branchers);
         let mut resolver = ResolutionResolver::default();
         // One budget over every call of the loop below, so the limits bound
         // the whole solve.

@@ -217,6 +217,20 @@ impl Data {
 
     /// Whether `lists` meets every deadline in CP units, and its makespan.
     pub(super) fn surrogate_makespan(&self, lists: &[Vec<JobId>]) -> Option<i64> {
+        let (start, finish) = self.surrogate_times(lists)?;
+        let absolute = (0..self.n).all(|j| self.due[j].is_none_or(|by| finish[j] <= by));
+        let relative = self
+            .relative
+            .iter()
+            .all(|&(from, to, within)| finish[to] - start[from] <= within);
+        (absolute && relative).then(|| finish.iter().copied().max().unwrap_or(0))
+    }
+
+    /// Each job's start and finish in CP units when `lists` is timed on the
+    /// surrogate durations, deadlines or not; `None` when the lists leave a
+    /// job out or put one on an agent without the skill, or contradict the
+    /// precedences.
+    pub(super) fn surrogate_times(&self, lists: &[Vec<JobId>]) -> Option<(Vec<i64>, Vec<i64>)> {
         let n = self.n;
         let mut agent = vec![usize::MAX; n];
         let mut previous = vec![None; n];
@@ -263,11 +277,6 @@ impl Data {
         if seen < n {
             return None;
         }
-        let absolute = (0..n).all(|j| self.due[j].is_none_or(|by| finish[j] <= by));
-        let relative = self
-            .relative
-            .iter()
-            .all(|&(from, to, within)| finish[to] - start[from] <= within);
-        (absolute && relative).then(|| finish.iter().copied().max().unwrap_or(0))
+        Some((start, finish))
     }
 }

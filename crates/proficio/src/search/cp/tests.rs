@@ -219,3 +219,62 @@ fn bad_inputs_are_typed_errors() {
         CpOutcome::Infeasible => panic!("the benchmark problems are feasible"),
     }
 }
+
+#[test]
+fn a_reference_that_misses_a_deadline_is_the_solvers_first_guess() {
+    // Every job due at its finish in the proven optimum: the greedy schedule
+    // misses some of them, so it is no incumbent, only the solver's hint.
+    let mut file = hri_benchmark(12, 1);
+    let problem = Problem::from_file(file.clone()).unwrap();
+    let optimum = solve(&problem, &config()).unwrap();
+    let optimum = optimum.solution().unwrap().schedule.clone();
+    let finish = Plan::new(&problem, &optimum).expected_timing().finish;
+    file.deadlines = problem
+        .jobs()
+        .iter()
+        .enumerate()
+        .map(|(j, job)| crate::format::DeadlineEntry {
+            job: Some(job.name.clone()),
+            by: Some(finish[j]),
+            ..Default::default()
+        })
+        .collect();
+    let problem = Problem::from_file(file).unwrap();
+    let reference = earliest_deadline_first(&problem);
+    assert!(!meets_deadlines(&problem, &reference));
+    let data = Data::new(&problem, Surrogate::Mean, &reference).unwrap();
+    let frame = Frame::pinned(&problem, &config()).unwrap();
+    let model = super::model::Model::build(&data, &frame, None)
+        .unwrap()
+        .unwrap();
+    let (vars, values) =
+        super::solve::phase_hint(&data, &reference, &model.start, &model.x).unwrap();
+    // First each job's assignment literals, 1 for its agent in the reference
+    // and 0 for the others (jobs with one possible agent have none)...
+    let mut k = 0;
+    for (j, options) in model.x.iter().enumerate().filter(|(_, o)| o.len() > 1) {
+        let agent = reference.agent_of(JobId::from_index(j)).index();
+        for &(a, lit) in options {
+            assert_eq!(vars[k], lit.get_integer_variable());
+            assert_eq!(values[k], i32::from(a == agent), "job {j}, agent {a}");
+            k += 1;
+        }
+    }
+    // ...then every start at the reference's time (unit 1 here), earliest first.
+    let timing = Plan::new(&problem, &reference).expected_timing();
+    let mut expected: Vec<i32> = timing.start.iter().map(|&s| s as i32).collect();
+    expected.sort_unstable();
+    assert_eq!(&values[k..], expected.as_slice());
+    assert_eq!(vars.len(), values.len());
+    // Guided by it, the solver finds a schedule that meets every deadline.
+    let outcome = solve(
+        &problem,
+        &CpConfig {
+            warm_start: Some(reference),
+            ..config()
+        },
+    )
+    .unwrap();
+    let found = outcome.solution().expect("the optimum meets them");
+    assert!(meets_deadlines(&problem, &found.schedule));
+}
