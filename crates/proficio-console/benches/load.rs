@@ -232,13 +232,20 @@ impl Server {
     }
 }
 
-async fn run_level(base: String, bounds: Bounds, clients: usize) -> (Figures, Figures) {
-    let client = reqwest::Client::new();
+/// Creates `n` sessions of the cell (`explore-exploit`, [`ROUNDS`] rounds,
+/// [`GENERATIONS`] generations, session `i` named `{label} {i}` and seeded
+/// `i`), in turn: their views.
+async fn create_sessions(
+    client: &reqwest::Client,
+    base: &str,
+    n: usize,
+    label: &str,
+) -> Vec<Value> {
     let lego: Value = serde_json::from_str(LEGO).unwrap();
-    let mut owned: Vec<Vec<Owned>> = (0..clients).map(|_| Vec::new()).collect();
-    for i in 0..bounds.sessions {
+    let mut views = Vec::with_capacity(n);
+    for i in 0..n {
         let body = json!({"problem": lego, "strategy": "explore-exploit", "rounds": ROUNDS,
-                          "name": format!("load {i}"), "generations": GENERATIONS, "seed": i});
+                          "name": format!("{label} {i}"), "generations": GENERATIONS, "seed": i});
         let response = client
             .post(format!("{base}/api/sessions"))
             .json(&body)
@@ -246,7 +253,16 @@ async fn run_level(base: String, bounds: Bounds, clients: usize) -> (Figures, Fi
             .await
             .unwrap();
         assert_eq!(response.status(), 201);
-        let view: Value = response.json().await.unwrap();
+        views.push(response.json().await.unwrap());
+    }
+    views
+}
+
+async fn run_level(base: String, bounds: Bounds, clients: usize) -> (Figures, Figures) {
+    let client = reqwest::Client::new();
+    let mut owned: Vec<Vec<Owned>> = (0..clients).map(|_| Vec::new()).collect();
+    let views = create_sessions(&client, &base, bounds.sessions, "load").await;
+    for (i, view) in views.into_iter().enumerate() {
         owned[i % clients].push(Owned {
             id: view["id"].as_i64().unwrap(),
             view,
@@ -417,25 +433,15 @@ async fn live_session(
 /// event, those that finished a round, and the re-plans made.
 async fn run_live(base: String, bounds: Bounds) -> (Figures, Figures, usize) {
     let client = reqwest::Client::new();
-    let lego: Value = serde_json::from_str(LEGO).unwrap();
-    let mut ids = Vec::new();
-    for i in 0..bounds.live_rounds {
-        let body = json!({"problem": lego, "strategy": "explore-exploit", "rounds": ROUNDS,
-                          "name": format!("live {i}"), "generations": GENERATIONS, "seed": i});
-        let response = client
-            .post(format!("{base}/api/sessions"))
-            .json(&body)
-            .send()
-            .await
-            .unwrap();
-        assert_eq!(response.status(), 201);
-        let view: Value = response.json().await.unwrap();
-        ids.push(view["id"].as_i64().unwrap());
-    }
+    let ids: Vec<i64> = create_sessions(&client, &base, bounds.live_rounds, "live")
+        .await
+        .iter()
+        .map(|view| view["id"].as_i64().unwrap())
+        .collect();
     // The sessions start one after another over the time of one round (a
     // start and a finish per job), as a lab's teams would: started together,
     // every round would end in the same second, each end with its search.
-    let round = bounds.pace * 2 * lego["jobs"].as_array().unwrap().len() as u32;
+    let round = bounds.pace * 2 * common::task_of_job().len() as u32;
     let started = Instant::now();
     // Long enough for every event at its pace, and a margin for queueing.
     let deadline = started + round + bounds.pace * bounds.live_events as u32 * 2 + bounds.cap;

@@ -1156,15 +1156,8 @@ async fn the_stream_delivers_each_new_state_within_a_second(db: Db) {
     let server = Server::start(&db, Config::default()).await;
     let view = server.create_searching("stream", "exploit", 2, 30).await;
     let id = id_of(&view);
-    let response = server
-        .client
-        .get(server.url(&format!("/api/sessions/{id}/live/stream")))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(response.status(), StatusCode::OK);
-    assert_eq!(response.headers()["content-type"], "text/event-stream");
-    let mut stream = Events::new(response);
+    let url = server.url(&format!("/api/sessions/{id}/live/stream"));
+    let mut stream = Events::open(&server.client, &url).await;
     let current = stream.next().await;
     assert_eq!(
         (&current["started"], &current["round"]),

@@ -26,14 +26,15 @@ use fantoccini::elements::Element;
 use fantoccini::wd::TimeoutConfiguration;
 use fantoccini::{Client, ClientBuilder, Locator};
 use hyper_util::client::legacy::connect::HttpConnector;
+use proficio_console::Config;
 use proficio_console::store::{SqliteStore, Store};
-use proficio_console::{Config, app};
 use serde_json::{Value, json};
 
-// The tests' helpers: the bundled cell, and a team that plays a live round.
+// The tests' helpers: the bundled cell, the app on a free port, and a team
+// that plays a live round.
 mod common;
 
-use common::Team;
+use common::{Team, get_json, serve};
 
 /// The longest any one wait may take: a page load (which may include a
 /// round's search, at most `Config::default().time_limit` seconds), the
@@ -58,6 +59,11 @@ const VIEWPORT: (u32, u32) = (1024, 768);
 /// The binary named by `variable`, or the Debian package's.
 fn binary(variable: &str, debian: &str) -> PathBuf {
     std::env::var_os(variable).map_or_else(|| PathBuf::from(debian), PathBuf::from)
+}
+
+/// A store in a new SQLite file.
+fn open_store(path: &Path) -> Arc<dyn Store> {
+    Arc::new(SqliteStore::open(path).expect("the store opens"))
 }
 
 /// Whether the environment insists that the browser test runs.
@@ -833,14 +839,7 @@ async fn operator_runs_a_live_round(client: &Client, base: &str, artifacts: &Pat
         }
     }
     // Round 1 was recorded from the events; round 2 starts with its button.
-    let session: Value = http
-        .get(format!("{base}/api/sessions/1"))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let session = get_json(&http, &format!("{base}/api/sessions/1")).await;
     assert_eq!(session["round"], 2, "{session}");
     press_live(client, "form[action='/sessions/1/live/start'] button").await;
     until("round 2 running on the page", || async {
@@ -875,14 +874,8 @@ async fn an_operator_records_a_round_in_the_browser() {
     let started = Instant::now();
 
     let dir = tempfile::tempdir().unwrap();
-    let store: Arc<dyn Store> =
-        Arc::new(SqliteStore::open(&dir.path().join("console.db")).expect("the store opens"));
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let base = format!("http://{}", listener.local_addr().unwrap());
-    let server = tokio::spawn({
-        let app = app(store.clone(), Config::default());
-        async move { axum::serve(listener, app).await.unwrap() }
-    });
+    let store = open_store(&dir.path().join("console.db"));
+    let (base, server) = serve(store.clone(), Config::default()).await;
 
     let profile = dir.path().join("profile");
     std::fs::create_dir(&profile).unwrap();
@@ -903,31 +896,18 @@ async fn an_operator_records_a_round_in_the_browser() {
         .unwrap();
     let artifacts = root.join("target/test-artifacts");
     // A second console, with a token, on a store of its own.
-    let guarded_store: Arc<dyn Store> =
-        Arc::new(SqliteStore::open(&dir.path().join("guarded.db")).expect("the store opens"));
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let guarded_base = format!("http://{}", listener.local_addr().unwrap());
-    let guarded = tokio::spawn({
-        let config = Config {
-            token: Some("browser-s3cret".into()),
-            time_limit: 2.0,
-        };
-        let app = app(guarded_store.clone(), config);
-        async move { axum::serve(listener, app).await.unwrap() }
-    });
+    let guarded_store = open_store(&dir.path().join("guarded.db"));
+    let config = Config {
+        token: Some("browser-s3cret".into()),
+        time_limit: 2.0,
+    };
+    let (guarded_base, guarded) = serve(guarded_store.clone(), config).await;
     // A third, for the live round, whose re-plans search for at most 2 s.
-    let live_store: Arc<dyn Store> =
-        Arc::new(SqliteStore::open(&dir.path().join("live.db")).expect("the store opens"));
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let live_base = format!("http://{}", listener.local_addr().unwrap());
-    let live = tokio::spawn({
-        let config = Config {
-            time_limit: 2.0,
-            ..Config::default()
-        };
-        let app = app(live_store, config);
-        async move { axum::serve(listener, app).await.unwrap() }
-    });
+    let config = Config {
+        time_limit: 2.0,
+        ..Config::default()
+    };
+    let (live_base, live) = serve(open_store(&dir.path().join("live.db")), config).await;
     let outcome = tokio::time::timeout(WHOLE, async {
         operator_round(&client, &base, &store, &artifacts).await;
         operator_signs_in(&client, &guarded_base, &guarded_store).await;

@@ -22,7 +22,7 @@ use proficio_console::store::{SqliteStore, Store};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-use common::{Events, good_times, lego, serve};
+use common::{Events, get_json, good_times, lego, serve};
 
 /// The operations an OpenAPI path item may hold.
 const METHODS: [&str; 8] = [
@@ -124,15 +124,8 @@ async fn live_answers(client: &mut Client) {
         .send("POST", "/api/sessions", "/api/sessions", Some(&body))
         .await;
     assert_eq!(view["id"], 2);
-    let response = client
-        .http
-        .get(format!("{}/api/sessions/2/live/stream", client.base))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(response.status(), StatusCode::OK);
-    assert_eq!(response.headers()["content-type"], "text/event-stream");
-    let mut stream = Events::new(response);
+    let url = format!("{}/api/sessions/2/live/stream", client.base);
+    let mut stream = Events::open(&client.http, &url).await;
     let live = "/api/sessions/{id}/rounds/{n}/live";
     let events = "/api/sessions/{id}/rounds/{n}/events";
     let before = client
@@ -225,15 +218,7 @@ async fn the_openapi_document_is_valid_and_describes_the_real_answers() {
         http: reqwest::Client::new(),
         answers: Vec::new(),
     };
-    let doc: Value = client
-        .http
-        .get(format!("{}/api/openapi.json", client.base))
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+    let doc = get_json(&client.http, &format!("{}/api/openapi.json", client.base)).await;
 
     let operations = check_shape(&doc);
     // Every route of the API the issue named is there, and no operation is

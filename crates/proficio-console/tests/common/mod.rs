@@ -72,6 +72,11 @@ pub async fn serve(store: Arc<dyn Store>, config: Config) -> (String, tokio::tas
     (base, task)
 }
 
+/// The JSON answer of `GET url`.
+pub async fn get_json(http: &reqwest::Client, url: &str) -> Value {
+    http.get(url).send().await.unwrap().json().await.unwrap()
+}
+
 /// Reads Server-Sent Events' `data:` lines from a streaming response, one
 /// JSON value an event.
 pub struct Events {
@@ -85,6 +90,14 @@ impl Events {
             response,
             buffer: String::new(),
         }
+    }
+
+    /// Opens the stream at `url`: it answers 200 with `text/event-stream`.
+    pub async fn open(http: &reqwest::Client, url: &str) -> Events {
+        let response = http.get(url).send().await.unwrap();
+        assert_eq!(response.status(), reqwest::StatusCode::OK, "{url}");
+        assert_eq!(response.headers()["content-type"], "text/event-stream");
+        Events::new(response)
     }
 
     /// The next event's data (keep-alive comments skipped).
