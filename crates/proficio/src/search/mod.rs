@@ -9,7 +9,7 @@
 //!   the schedule file out).
 //! - [`exact`]: exact optima of deterministic problems (exhaustive enumeration
 //!   for tiny instances, a MILP through good_lp and microlp), the baseline.
-//! - [`cp`]: a constraint-programming engine (pumpkin-solver) on a
+//! - [`cp`]: a constraint-programming engine (pumpkin) on a
 //!   deterministic surrogate: exact optima, warm starts and LNS repair.
 
 pub mod cp;

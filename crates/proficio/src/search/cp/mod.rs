@@ -1,7 +1,7 @@
 //! A constraint-programming engine: exact makespan optima of a deterministic
 //! surrogate of a problem, and large-neighbourhood repair of a schedule.
 //!
-//! The engine is pumpkin-solver (lazy clause generation, pure Rust). It solves
+//! The engine is pumpkin (lazy clause generation, pure Rust). It solves
 //! a *surrogate* of the problem in which every job has a fixed integer duration
 //! on each skilled agent, and returns schedules (an agent and a list order per
 //! job) that are always re-timed with [`Plan::expected_timing`]: the reported

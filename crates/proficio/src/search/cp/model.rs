@@ -4,10 +4,10 @@
 //! share an agent, edge finding over the jobs fixed to one agent, and the
 //! clauses that make every start semi-active.
 
-use pumpkin_solver::Solver;
-use pumpkin_solver::core::predicate;
-use pumpkin_solver::core::variables::{AffineView, DomainId, Literal, TransformableVariable};
-use pumpkin_solver::propagators::disjunctive::ArgDisjunctiveTask;
+use pumpkin_core::Solver;
+use pumpkin_core::predicate;
+use pumpkin_core::variables::{AffineView, DomainId, Literal, TransformableVariable};
+use pumpkin_propagators::disjunctive::ArgDisjunctiveTask;
 
 use super::CpError;
 use super::frame::Frame;
@@ -147,12 +147,12 @@ impl Model {
                     .collect();
                 let terms: Vec<Var> = options.iter().map(|&(_, l)| var_of(l)).collect();
                 solver
-                    .add_constraint(pumpkin_solver::equals(terms, 1, tag))
+                    .add_constraint(pumpkin_constraints::equals(terms, 1, tag))
                     .post();
                 for &(a, lit) in &options {
                     let d = fits(data.d(j, a).unwrap_or(0))?;
                     solver
-                        .add_constraint(pumpkin_solver::equals(vec![f, s.scaled(-1)], d, tag))
+                        .add_constraint(pumpkin_constraints::equals(vec![f, s.scaled(-1)], d, tag))
                         .implied_by(lit);
                 }
                 x.push(options);
@@ -163,7 +163,11 @@ impl Model {
         };
         let leq = |solver: &mut Solver, terms: Vec<Var>, rhs: i64| -> Result<(), CpError> {
             solver
-                .add_constraint(pumpkin_solver::less_than_or_equals(terms, fits(rhs)?, tag))
+                .add_constraint(pumpkin_constraints::less_than_or_equals(
+                    terms,
+                    fits(rhs)?,
+                    tag,
+                ))
                 .post();
             Ok(())
         };
@@ -209,7 +213,7 @@ impl Model {
                 .collect();
             if tasks.len() >= 2 {
                 solver
-                    .add_constraint(pumpkin_solver::disjunctive_strict(tasks, tag))
+                    .add_constraint(pumpkin_constraints::disjunctive_strict(tasks, tag))
                     .post();
             }
         }
@@ -241,14 +245,14 @@ impl Model {
                 }
                 let (bij, bji) = (solver.new_literal(), solver.new_literal());
                 solver
-                    .add_constraint(pumpkin_solver::less_than_or_equals(
+                    .add_constraint(pumpkin_constraints::less_than_or_equals(
                         vec![finish[i], start[j].scaled(-1)],
                         0,
                         tag,
                     ))
                     .implied_by(bij);
                 solver
-                    .add_constraint(pumpkin_solver::less_than_or_equals(
+                    .add_constraint(pumpkin_constraints::less_than_or_equals(
                         vec![finish[j], start[i].scaled(-1)],
                         0,
                         tag,
@@ -305,7 +309,7 @@ impl Model {
             for &(p, w) in &data.preds[j] {
                 let e = solver.new_literal();
                 solver
-                    .add_constraint(pumpkin_solver::less_than_or_equals(
+                    .add_constraint(pumpkin_constraints::less_than_or_equals(
                         vec![start[j], finish[p].scaled(-1)],
                         fits(w)?,
                         tag,
@@ -322,7 +326,7 @@ impl Model {
                 }
                 let g = solver.new_literal();
                 solver
-                    .add_constraint(pumpkin_solver::less_than_or_equals(
+                    .add_constraint(pumpkin_constraints::less_than_or_equals(
                         vec![start[j], finish[i].scaled(-1)],
                         0,
                         tag,

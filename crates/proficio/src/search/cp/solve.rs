@@ -6,14 +6,14 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::time::{Duration, Instant};
 
-use pumpkin_solver::conflict_resolvers::resolvers::ResolutionResolver;
-use pumpkin_solver::core::branching::Brancher;
-use pumpkin_solver::core::branching::branchers::dynamic_brancher::DynamicBrancher;
-use pumpkin_solver::core::branching::branchers::warm_start::WarmStart;
-use pumpkin_solver::core::predicate;
-use pumpkin_solver::core::results::{ProblemSolution, SatisfactionResultUnderAssumptions};
-use pumpkin_solver::core::termination::TimeBudget;
-use pumpkin_solver::core::variables::Literal;
+use pumpkin_conflict_resolvers::resolvers::ResolutionResolver;
+use pumpkin_core::branching::Brancher;
+use pumpkin_core::branching::branchers::dynamic_brancher::DynamicBrancher;
+use pumpkin_core::branching::branchers::warm_start::WarmStart;
+use pumpkin_core::predicate;
+use pumpkin_core::results::{ProblemSolution, SatisfactionResultUnderAssumptions};
+use pumpkin_core::termination::TimeBudget;
+use pumpkin_core::variables::Literal;
 
 use crate::ids::JobId;
 use crate::model::Problem;
@@ -68,7 +68,7 @@ struct Budget {
     steps_left: Option<u64>,
 }
 
-impl pumpkin_solver::core::termination::TerminationCondition for Budget {
+impl pumpkin_core::termination::TerminationCondition for Budget {
     fn should_stop(&mut self) -> bool {
         if let Some(left) = &mut self.steps_left {
             if *left == 0 {
