@@ -30,6 +30,7 @@
 //! Jobs that are pinned keep their agent and their place at the head of its
 //! list: mutations neither move them nor put a job before them.
 
+use std::cell::RefCell;
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
@@ -700,6 +701,22 @@ fn tournament(population: &[Candidate], size: usize, rng: &mut ChaCha8Rng) -> us
 /// Children per parallel task in [`score_lists`].
 const MIN_CHUNK: usize = 24;
 
+/// The buffers one child's score needs: the screen's, the plan's and the
+/// scorer's (the bound's workspace).
+type ChildWorkspace = (Scorer, NominalScreen, crate::timing::Plan);
+
+thread_local! {
+    /// Each thread's [`ChildWorkspace`], kept from one chunk of children and
+    /// one generation to the next. Built afresh per chunk (rayon's
+    /// `map_init`), every buffer regrew from empty about every 24 children:
+    /// a tenth of a search's instructions went to `malloc` and `realloc`
+    /// (callgrind, 50 jobs x 3 agents). Only buffers live here, each
+    /// cleared or overwritten before it is read, so a score never depends
+    /// on what the thread scored before, and the search stays the same
+    /// whatever the number of threads.
+    static CHILD_WORKSPACE: RefCell<ChildWorkspace> = RefCell::default();
+}
+
 /// Validates and scores children in parallel; also returns how many were
 /// rejected because their orders contradict the precedences. Children that
 /// [`Scorer::score_below`] screens out against `threshold` (they could not
@@ -712,7 +729,6 @@ fn score_lists(
     threshold: f64,
     deadline: Option<Instant>,
 ) -> (Vec<Candidate>, u64, u64) {
-    let objective = &problem.objective;
     // `None`: not scored, the time being up; `Some(Err)`: not a valid schedule.
     // Chunks of at least `MIN_CHUNK` children: most are screened out in
     // about a microsecond, and smaller tasks cost more in scheduling
@@ -720,59 +736,23 @@ fn score_lists(
     let outcomes: Vec<Option<Result<Option<Candidate>, ()>>> = children
         .into_par_iter()
         .with_min_len(MIN_CHUNK)
-        .map_init(
-            || {
-                (
-                    Scorer::default(),
-                    NominalScreen::default(),
-                    crate::timing::Plan::default(),
-                )
-            },
-            |(scorer, screen, plan), lists| {
-                if deadline.is_some_and(|d| Instant::now() >= d) {
-                    return None;
-                }
-                // The screen first, on the lists alone: most children end
-                // here, and building their schedule and plan would cost more
-                // than the screen itself.
-                let Some(nominal) = screen.nominal(problem.problem, &lists) else {
-                    return Some(Err(()));
-                };
-                if threshold.is_finite() {
-                    let z2 = if objective.lambda == 0.0 {
-                        0.0
-                    } else {
-                        diversity_of_lists(problem.problem, &lists)
-                    };
-                    // Both are lower bounds of z1 where it is the bound's
-                    // quantile; only the nominal makespan where it is the
-                    // expected-duration makespan.
-                    let z1_below = match objective.makespan {
-                        MakespanMode::Bound => nominal.makespan.max(nominal.quantile_below),
-                        MakespanMode::Mean => nominal.makespan,
-                    };
-                    if z1_below + objective.lambda * z2 >= threshold {
-                        return Some(Ok(None));
-                    }
-                }
-                let Ok(schedule) = Schedule::new(problem.problem, lists) else {
-                    return Some(Err(()));
-                };
-                plan.rebuild(problem.problem, &schedule);
-                let Some(score) =
-                    scorer.score_below(problem.problem, &schedule, plan, objective, threshold)
-                else {
-                    return Some(Ok(None));
-                };
-                let (start, finish) = scorer.nominal_times();
-                let critical = critical_chain(plan, start, finish);
-                Some(Ok(Some(Candidate {
-                    schedule,
-                    score,
-                    critical,
-                })))
-            },
-        )
+        .map(|lists| {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                return None;
+            }
+            // Nothing in a child's score runs on rayon, so the thread cannot
+            // start another child while it holds its workspace; the fresh
+            // one is only a guard against that changing.
+            CHILD_WORKSPACE.with(|cell| match cell.try_borrow_mut() {
+                Ok(mut workspace) => Some(score_child(problem, lists, threshold, &mut workspace)),
+                Err(_) => Some(score_child(
+                    problem,
+                    lists,
+                    threshold,
+                    &mut ChildWorkspace::default(),
+                )),
+            })
+        })
         .collect();
     let skipped = outcomes.iter().filter(|o| o.is_none()).count() as u64;
     let rejected = outcomes
@@ -784,6 +764,54 @@ fn score_lists(
         rejected,
         skipped,
     )
+}
+
+/// One child of [`score_lists`]: `Err` when its lists are not a valid
+/// schedule, `Ok(None)` when it is screened out against `threshold`.
+fn score_child(
+    problem: &SearchProblem<'_>,
+    lists: Vec<Vec<JobId>>,
+    threshold: f64,
+    (scorer, screen, plan): &mut ChildWorkspace,
+) -> Result<Option<Candidate>, ()> {
+    let objective = &problem.objective;
+    // The screen first, on the lists alone: most children end here, and
+    // building their schedule and plan would cost more than the screen
+    // itself.
+    let Some(nominal) = screen.nominal(problem.problem, &lists) else {
+        return Err(());
+    };
+    if threshold.is_finite() {
+        let z2 = if objective.lambda == 0.0 {
+            0.0
+        } else {
+            diversity_of_lists(problem.problem, &lists)
+        };
+        // Both are lower bounds of z1 where it is the bound's quantile; only
+        // the nominal makespan where it is the expected-duration makespan.
+        let z1_below = match objective.makespan {
+            MakespanMode::Bound => nominal.makespan.max(nominal.quantile_below),
+            MakespanMode::Mean => nominal.makespan,
+        };
+        if z1_below + objective.lambda * z2 >= threshold {
+            return Ok(None);
+        }
+    }
+    let Ok(schedule) = Schedule::new(problem.problem, lists) else {
+        return Err(());
+    };
+    plan.rebuild(problem.problem, &schedule);
+    let Some(score) = scorer.score_below(problem.problem, &schedule, plan, objective, threshold)
+    else {
+        return Ok(None);
+    };
+    let (start, finish) = scorer.nominal_times();
+    let critical = critical_chain(plan, start, finish);
+    Ok(Some(Candidate {
+        schedule,
+        score,
+        critical,
+    }))
 }
 
 /// Keeps the first `cap` distinct schedules of a sorted population: copies
