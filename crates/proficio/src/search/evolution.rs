@@ -123,6 +123,76 @@ pub struct State {
     pub rejected: u64,
     /// Generations since the best score last improved.
     pub stalled: usize,
+    /// Of the schedules scored, the ones whose score was remembered from an
+    /// earlier generation (the search keeps the scores it ran through the
+    /// bound, by the lists) instead of run through the bound again.
+    pub remembered: u64,
+    memo: ScoreMemo,
+}
+
+/// The scores this search has run through the bound, by the children's
+/// lists. A converged population breeds the same children again and again
+/// (on generated problems of 50 jobs x 3 agents, 44% to 68% of the children
+/// that passed the screen had been scored in an earlier generation), and a
+/// score is a function of the lists alone, so a remembered one is the score
+/// the bound would give again, to the bit: the search's schedules do not
+/// depend on what is remembered, or on when it is forgotten.
+#[derive(Clone)]
+struct ScoreMemo {
+    entries: HashMap<Vec<Vec<JobId>>, (Score, Vec<JobId>)>,
+    /// Jobs held over all entries, against `capacity`.
+    jobs: usize,
+    /// The most jobs held before it starts afresh ([`MEMO_JOBS`]).
+    capacity: usize,
+}
+
+impl Default for ScoreMemo {
+    fn default() -> Self {
+        ScoreMemo {
+            entries: HashMap::new(),
+            jobs: 0,
+            capacity: MEMO_JOBS,
+        }
+    }
+}
+
+/// The most jobs a [`ScoreMemo`] holds over all its entries before it starts
+/// afresh (about 20,000 schedules of 50 jobs, some ten megabytes; a hundred
+/// of 10,000 jobs).
+const MEMO_JOBS: usize = 1 << 20;
+
+impl ScoreMemo {
+    fn get(&self, lists: &[Vec<JobId>]) -> Option<&(Score, Vec<JobId>)> {
+        self.entries.get(lists)
+    }
+
+    fn remember(&mut self, candidate: &Candidate) {
+        let jobs = candidate
+            .schedule
+            .lists()
+            .iter()
+            .map(Vec::len)
+            .sum::<usize>()
+            .max(1);
+        if self.jobs + jobs > self.capacity {
+            self.entries.clear();
+            self.jobs = 0;
+        }
+        let lists = candidate.schedule.lists().to_vec();
+        if self
+            .entries
+            .insert(lists, (candidate.score, candidate.critical.clone()))
+            .is_none()
+        {
+            self.jobs += jobs;
+        }
+    }
+}
+
+impl std::fmt::Debug for ScoreMemo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ScoreMemo({} schedules)", self.entries.len())
+    }
 }
 
 impl State {
@@ -248,6 +318,9 @@ pub struct SearchResult {
     pub evaluations: u64,
     /// Of those, the ones the Gaussian bound was run on.
     pub bounded: u64,
+    /// Of those, the ones whose score was remembered from an earlier
+    /// generation instead of run through the bound again.
+    pub remembered: u64,
     /// Time taken.
     pub elapsed: Duration,
     /// Why it stopped.
@@ -297,6 +370,7 @@ pub fn run(
         generations: state.generation,
         evaluations: state.evaluations,
         bounded: state.bounded,
+        remembered: state.remembered,
         elapsed: clock.elapsed(),
         stop,
         history,
@@ -717,23 +791,38 @@ thread_local! {
     static CHILD_WORKSPACE: RefCell<ChildWorkspace> = RefCell::default();
 }
 
-/// Validates and scores children in parallel; also returns how many were
-/// rejected because their orders contradict the precedences. Children that
+/// What [`score_lists`] found of a generation's children.
+struct Scored {
+    /// The children scored (run through the bound, or remembered), in input order.
+    candidates: Vec<Candidate>,
+    /// Children rejected because their orders contradict the precedences.
+    rejected: u64,
+    /// Children not scored, the time being up.
+    skipped: u64,
+    /// Of the candidates, the ones whose score `memo` remembered.
+    remembered: u64,
+}
+
+/// Validates and scores children in parallel. Children that
 /// [`Scorer::score_below`] screens out against `threshold` (they could not
 /// enter the population) are dropped without running the bound, so only
-/// bound-scored candidates are ever ranked. The result is in input order,
-/// so it does not depend on the number of threads.
+/// bound-scored candidates are ever ranked; a child whose lists `memo`
+/// holds takes the remembered score, and every child run through the bound
+/// is remembered. The result is in input order, so it does not depend on the
+/// number of threads.
 fn score_lists(
     problem: &SearchProblem<'_>,
     children: Vec<Vec<Vec<JobId>>>,
     threshold: f64,
     deadline: Option<Instant>,
-) -> (Vec<Candidate>, u64, u64) {
+    memo: &mut ScoreMemo,
+) -> Scored {
     // `None`: not scored, the time being up; `Some(Err)`: not a valid schedule.
     // Chunks of at least `MIN_CHUNK` children: most are screened out in
     // about a microsecond, and smaller tasks cost more in scheduling
     // between threads than they save.
-    let outcomes: Vec<Option<Result<Option<Candidate>, ()>>> = children
+    let known = &*memo;
+    let outcomes: Vec<Option<Result<Option<Child>, ()>>> = children
         .into_par_iter()
         .with_min_len(MIN_CHUNK)
         .map(|lists| {
@@ -744,26 +833,53 @@ fn score_lists(
             // start another child while it holds its workspace; the fresh
             // one is only a guard against that changing.
             CHILD_WORKSPACE.with(|cell| match cell.try_borrow_mut() {
-                Ok(mut workspace) => Some(score_child(problem, lists, threshold, &mut workspace)),
+                Ok(mut workspace) => Some(score_child(
+                    problem,
+                    lists,
+                    threshold,
+                    known,
+                    &mut workspace,
+                )),
                 Err(_) => Some(score_child(
                     problem,
                     lists,
                     threshold,
+                    known,
                     &mut ChildWorkspace::default(),
                 )),
             })
         })
         .collect();
-    let skipped = outcomes.iter().filter(|o| o.is_none()).count() as u64;
-    let rejected = outcomes
-        .iter()
-        .filter(|o| matches!(o, Some(Err(()))))
-        .count() as u64;
-    (
-        outcomes.into_iter().flatten().flatten().flatten().collect(),
-        rejected,
-        skipped,
-    )
+    let mut scored = Scored {
+        candidates: Vec::new(),
+        rejected: 0,
+        skipped: 0,
+        remembered: 0,
+    };
+    for outcome in outcomes {
+        match outcome {
+            None => scored.skipped += 1,
+            Some(Err(())) => scored.rejected += 1,
+            Some(Ok(None)) => {}
+            Some(Ok(Some(Child::Bounded(candidate)))) => {
+                memo.remember(&candidate);
+                scored.candidates.push(candidate);
+            }
+            Some(Ok(Some(Child::Remembered(candidate)))) => {
+                scored.remembered += 1;
+                scored.candidates.push(candidate);
+            }
+        }
+    }
+    scored
+}
+
+/// A child that [`score_child`] scored.
+enum Child {
+    /// Run through the bound.
+    Bounded(Candidate),
+    /// Its score remembered from an earlier generation.
+    Remembered(Candidate),
 }
 
 /// One child of [`score_lists`]: `Err` when its lists are not a valid
@@ -772,8 +888,9 @@ fn score_child(
     problem: &SearchProblem<'_>,
     lists: Vec<Vec<JobId>>,
     threshold: f64,
+    memo: &ScoreMemo,
     (scorer, screen, plan): &mut ChildWorkspace,
-) -> Result<Option<Candidate>, ()> {
+) -> Result<Option<Child>, ()> {
     let objective = &problem.objective;
     // The screen first, on the lists alone: most children end here, and
     // building their schedule and plan would cost more than the screen
@@ -797,6 +914,19 @@ fn score_child(
             return Ok(None);
         }
     }
+    // The screen passed, so `score_below` would run the bound (its own
+    // nominal test is the screen's with a lower estimate): a remembered
+    // score is what it would return.
+    if let Some((score, critical)) = memo.get(&lists) {
+        let Ok(schedule) = Schedule::new(problem.problem, lists) else {
+            return Err(());
+        };
+        return Ok(Some(Child::Remembered(Candidate {
+            schedule,
+            score: *score,
+            critical: critical.clone(),
+        })));
+    }
     let Ok(schedule) = Schedule::new(problem.problem, lists) else {
         return Err(());
     };
@@ -807,11 +937,11 @@ fn score_child(
     };
     let (start, finish) = scorer.nominal_times();
     let critical = critical_chain(plan, start, finish);
-    Ok(Some(Candidate {
+    Ok(Some(Child::Bounded(Candidate {
         schedule,
         score,
         critical,
-    }))
+    })))
 }
 
 /// Keeps the first `cap` distinct schedules of a sorted population: copies
@@ -1008,13 +1138,15 @@ impl SearchMethod for Evolution {
         // least the schedule it was given.
         let others = lists.split_off(1);
         let offered = 1 + others.len() as u64;
-        let (mut population, rejected_start, _) = score_lists(problem, lists, f64::INFINITY, None);
-        let (mut rest, rejected, skipped) =
-            score_lists(problem, others, f64::INFINITY, self.deadline);
-        population.append(&mut rest);
-        let rejected = rejected + rejected_start;
-        let evaluations = offered - rejected - skipped;
-        let bounded = population.len() as u64;
+        let mut memo = ScoreMemo::default();
+        let first = score_lists(problem, lists, f64::INFINITY, None, &mut memo);
+        let rest = score_lists(problem, others, f64::INFINITY, self.deadline, &mut memo);
+        let rejected = first.rejected + rest.rejected;
+        let evaluations = offered - rejected - rest.skipped;
+        let remembered = first.remembered + rest.remembered;
+        let mut population = first.candidates;
+        population.extend(rest.candidates);
+        let bounded = population.len() as u64 - remembered;
         sort_population(&mut population);
         State {
             population,
@@ -1023,6 +1155,8 @@ impl SearchMethod for Evolution {
             bounded,
             rejected,
             stalled: 0,
+            remembered,
+            memo,
         }
     }
 
@@ -1090,12 +1224,12 @@ impl SearchMethod for Evolution {
             };
         let before = state.best().score;
         let offered = children.len() as u64;
-        let (mut scored, rejected, skipped) =
-            score_lists(problem, children, threshold, self.deadline);
-        state.rejected += rejected;
-        state.evaluations += offered - rejected - skipped;
-        state.bounded += scored.len() as u64;
-        state.population.append(&mut scored);
+        let scored = score_lists(problem, children, threshold, self.deadline, &mut state.memo);
+        state.rejected += scored.rejected;
+        state.evaluations += offered - scored.rejected - scored.skipped;
+        state.bounded += scored.candidates.len() as u64 - scored.remembered;
+        state.remembered += scored.remembered;
+        state.population.extend(scored.candidates);
         sort_population(&mut state.population);
         keep_distinct(&mut state.population, self.population.max(1));
         if state.best().score.rank(&before).is_lt() {
@@ -1327,8 +1461,14 @@ mod tests {
                 objective: Objective::default(),
                 pinned: pinned.clone(),
             };
-            let (population, _, _) =
-                score_lists(&sp, vec![start.lists().to_vec()], f64::INFINITY, None);
+            let population = score_lists(
+                &sp,
+                vec![start.lists().to_vec()],
+                f64::INFINITY,
+                None,
+                &mut ScoreMemo::default(),
+            )
+            .candidates;
             let best = &population[0];
             assert!(!best.critical.is_empty());
             for cap in [1, 5, 48, 100_000] {
@@ -1366,6 +1506,90 @@ mod tests {
         // Nothing but the start was scored: the deadline had passed.
         assert_eq!(result.evaluations, 1);
         assert_eq!(result.best.schedule, start);
+    }
+
+    /// Children of a generated problem's randomised schedules: the
+    /// schedules themselves and mutated copies, some of them repeated.
+    fn some_children(problem: &Problem, seed: u64) -> Vec<Vec<Vec<JobId>>> {
+        let moves = Moves::new(problem, &[]);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut children = Vec::new();
+        for _ in 0..12 {
+            let schedule = crate::search::greedy::randomized(problem, &mut rng);
+            children.push(schedule.lists().to_vec());
+            for _ in 0..3 {
+                if let Some(c) = child_lists(&moves, schedule.lists(), &[], &mut rng) {
+                    children.push(c);
+                }
+            }
+        }
+        let repeated: Vec<_> = children.iter().step_by(5).cloned().collect();
+        children.extend(repeated);
+        children
+    }
+
+    #[test]
+    fn a_remembered_score_is_the_one_the_bound_gives_again() {
+        let problem = generated_problem(50, 3, 2);
+        let sp = unpinned(&problem);
+        let children = some_children(&problem, 7);
+        let mut fresh = ScoreMemo::default();
+        let first = score_lists(&sp, children.clone(), f64::INFINITY, None, &mut fresh);
+        // Repeats within one call are all run through the bound.
+        assert_eq!(first.remembered, 0);
+        assert!(first.candidates.len() > 40);
+        // A finite threshold: the median, so that about half are screened
+        // out, the same ones whether remembered or not.
+        let mut zs: Vec<f64> = first.candidates.iter().map(|c| c.score.z).collect();
+        zs.sort_by(f64::total_cmp);
+        for threshold in [f64::INFINITY, zs[zs.len() / 2]] {
+            let mut none = ScoreMemo::default();
+            let bounded = score_lists(&sp, children.clone(), threshold, None, &mut none);
+            let again = score_lists(&sp, children.clone(), threshold, None, &mut fresh);
+            assert_eq!(bounded.remembered, 0);
+            assert_eq!(again.remembered, again.candidates.len() as u64);
+            assert_eq!(again.candidates.len(), bounded.candidates.len());
+            for (a, b) in again.candidates.iter().zip(&bounded.candidates) {
+                assert_eq!(a.schedule, b.schedule);
+                assert_eq!(a.score.z.to_bits(), b.score.z.to_bits());
+                assert_eq!(a.score, b.score);
+                assert_eq!(a.critical, b.critical);
+            }
+            assert_eq!(again.rejected, bounded.rejected);
+        }
+    }
+
+    #[test]
+    fn the_memo_starts_afresh_when_full_and_the_scores_stay_the_same() {
+        let problem = generated_problem(50, 3, 3);
+        let sp = unpinned(&problem);
+        let children = some_children(&problem, 9);
+        let mut unbounded = ScoreMemo::default();
+        let reference = score_lists(&sp, children.clone(), f64::INFINITY, None, &mut unbounded);
+        // Room for two schedules of 50 jobs: the memo forgets all but the
+        // last one or two, and the scores are the same as without it.
+        let mut small = ScoreMemo {
+            capacity: 100,
+            ..ScoreMemo::default()
+        };
+        for round in 0..2 {
+            let held = children
+                .iter()
+                .filter(|c| small.entries.contains_key(*c))
+                .count();
+            assert_eq!(held > 0, round == 1);
+            let scored = score_lists(&sp, children.clone(), f64::INFINITY, None, &mut small);
+            assert!(small.jobs <= 100 && small.entries.len() <= 2);
+            // Only what the memo held when the call began is remembered.
+            assert_eq!(scored.remembered, held as u64);
+            for (a, b) in scored.candidates.iter().zip(&reference.candidates) {
+                assert_eq!(
+                    (&a.schedule, a.score, &a.critical),
+                    (&b.schedule, b.score, &b.critical)
+                );
+            }
+        }
+        assert!(unbounded.entries.len() > 2);
     }
 
     #[test]
