@@ -27,14 +27,14 @@ use fantoccini::wd::TimeoutConfiguration;
 use fantoccini::{Client, ClientBuilder, Locator};
 use hyper_util::client::legacy::connect::HttpConnector;
 use proficio_console::Config;
-use proficio_console::store::{SqliteStore, Store};
+use proficio_console::store::Store;
 use serde_json::{Value, json};
 
 // The tests' helpers: the bundled cell, the app on a free port, and a team
 // that plays a live round.
 mod common;
 
-use common::{Team, get_json, serve};
+use common::{Team, get_json, serve, sqlite_store};
 
 /// The longest any one wait may take: a page load (which may include a
 /// round's search, at most `Config::default().time_limit` seconds), the
@@ -59,11 +59,6 @@ const VIEWPORT: (u32, u32) = (1024, 768);
 /// The binary named by `variable`, or the Debian package's.
 fn binary(variable: &str, debian: &str) -> PathBuf {
     std::env::var_os(variable).map_or_else(|| PathBuf::from(debian), PathBuf::from)
-}
-
-/// A store in a new SQLite file.
-fn open_store(path: &Path) -> Arc<dyn Store> {
-    Arc::new(SqliteStore::open(path).expect("the store opens"))
 }
 
 /// Whether the environment insists that the browser test runs.
@@ -874,7 +869,7 @@ async fn an_operator_records_a_round_in_the_browser() {
     let started = Instant::now();
 
     let dir = tempfile::tempdir().unwrap();
-    let store = open_store(&dir.path().join("console.db"));
+    let store = sqlite_store(&dir.path().join("console.db"));
     let (base, server) = serve(store.clone(), Config::default()).await;
 
     let profile = dir.path().join("profile");
@@ -896,7 +891,7 @@ async fn an_operator_records_a_round_in_the_browser() {
         .unwrap();
     let artifacts = root.join("target/test-artifacts");
     // A second console, with a token, on a store of its own.
-    let guarded_store = open_store(&dir.path().join("guarded.db"));
+    let guarded_store = sqlite_store(&dir.path().join("guarded.db"));
     let config = Config {
         token: Some("browser-s3cret".into()),
         time_limit: 2.0,
@@ -907,7 +902,7 @@ async fn an_operator_records_a_round_in_the_browser() {
         time_limit: 2.0,
         ..Config::default()
     };
-    let (live_base, live) = serve(open_store(&dir.path().join("live.db")), config).await;
+    let (live_base, live) = serve(sqlite_store(&dir.path().join("live.db")), config).await;
     let outcome = tokio::time::timeout(WHOLE, async {
         operator_round(&client, &base, &store, &artifacts).await;
         operator_signs_in(&client, &guarded_base, &guarded_store).await;

@@ -15,14 +15,12 @@ mod common;
 
 use std::path::Path;
 use std::process::Command;
-use std::sync::Arc;
 
 use proficio_console::Config;
-use proficio_console::store::{SqliteStore, Store};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-use common::{Events, get_json, good_times, lego, serve};
+use common::{Events, get_json, good_times, lego, serve, sqlite_store};
 
 /// The operations an OpenAPI path item may hold.
 const METHODS: [&str; 8] = [
@@ -211,7 +209,7 @@ fn check_shape(doc: &Value) -> Vec<(String, String)> {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_openapi_document_is_valid_and_describes_the_real_answers() {
     let dir = tempfile::tempdir().unwrap();
-    let store: Arc<dyn Store> = Arc::new(SqliteStore::open(&dir.path().join("c.db")).unwrap());
+    let store = sqlite_store(&dir.path().join("c.db"));
     let (base, task) = serve(store, Config::default()).await;
     let mut client = Client {
         base,

@@ -6,19 +6,13 @@
 mod common;
 
 use std::path::Path;
-use std::sync::Arc;
 
 use proficio_console::Config;
 use proficio_console::store::{SqliteStore, Store};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
-use common::{LEGO, good_times, id_of, lego, serve};
-
-/// The store under test.
-fn open_store(path: &Path) -> Arc<dyn Store> {
-    Arc::new(SqliteStore::open(path).expect("the store opens"))
-}
+use common::{LEGO, good_times, id_of, lego, serve, sqlite_store};
 
 struct Server {
     base: String,
@@ -29,7 +23,7 @@ struct Server {
 
 impl Server {
     async fn start(db: &Path, config: Config) -> Server {
-        let (base, task) = serve(open_store(db), config).await;
+        let (base, task) = serve(sqlite_store(db), config).await;
         let client = reqwest::Client::builder()
             .redirect(reqwest::redirect::Policy::none())
             .build()

@@ -8,9 +8,10 @@
 #![allow(dead_code)]
 
 use std::collections::HashMap;
+use std::path::Path;
 use std::sync::Arc;
 
-use proficio_console::store::Store;
+use proficio_console::store::{SqliteStore, Store};
 use proficio_console::{Config, app};
 use serde_json::{Value, json};
 
@@ -58,6 +59,11 @@ pub fn good_times(view: &Value) -> Value {
 
 pub fn id_of(view: &Value) -> i64 {
     view["id"].as_i64().unwrap()
+}
+
+/// A store in a new SQLite file (or the one already at `path`).
+pub fn sqlite_store(path: &Path) -> Arc<dyn Store> {
+    Arc::new(SqliteStore::open(path).expect("the store opens"))
 }
 
 /// Serves the app over `store` on a free loopback port: its base URL and

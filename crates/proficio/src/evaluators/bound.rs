@@ -548,8 +548,9 @@ pub struct BoundWorkspace {
     start_low: Vec<LowerPath>,
     inputs: Vec<Input>,
     /// Per slot, the two tails of its duration that every pass charges the
-    /// same way: `P(N < lo)` and `P(N > hi)` rounded up ([`DurationTails`]).
-    tails: Vec<DurationTails>,
+    /// same way: `P(N < lo)` and `P(N > hi)` rounded up ([`DurationTails`]);
+    /// `None` for a duration without spread.
+    tails: Vec<Option<DurationTails>>,
     /// The last jobs' finishes, the inputs of the makespan's max.
     sinks: Vec<Input>,
     /// Each deadline's miss probability in the modified system, after
@@ -782,23 +783,22 @@ impl BoundWorkspace {
     }
 
     /// The per-slot duration tails of `plan` ([`DurationTails`]), which
-    /// [`BoundWorkspace::pass`] reads.
+    /// [`BoundWorkspace::pass`] reads: `None` where the duration has no
+    /// spread (a clamp with `lo == hi` makes it the constant `lo`, a job
+    /// already done when re-planning a round).
     fn prepare(&mut self, plan: &Plan) {
         let (means, sds, mins, maxs) = (plan.curve_means(), plan.sds(), plan.mins(), plan.maxs());
         self.tails.clear();
         self.tails.extend((0..plan.len()).map(|s| {
             let (m, sd, lo, hi) = (means[s], sds[s], mins[s], maxs[s]);
-            if !(sd > 0.0 && m.is_finite() && lo < hi) {
-                return DurationTails::default();
-            }
-            DurationTails {
+            (sd > 0.0 && m.is_finite() && lo < hi).then(|| DurationTails {
                 below_lo: duration_path(m, sd).below(lo),
                 above_hi: if hi.is_finite() {
                     sf_upper((hi - m) / sd)
                 } else {
                     0.0
                 },
-            }
+            })
         }));
     }
 
@@ -832,14 +832,12 @@ impl BoundWorkspace {
             };
             self.start_low.push(low);
             let (m, sd, lo, hi) = (means[s], sds[s], mins[s], maxs[s]);
-            // A clamp with `lo == hi` makes the duration the constant `lo` (a job
-            // already done, when re-planning a round): no spread, no charge.
-            if sd > 0.0 && m.is_finite() && lo < hi {
+            // Without spread (`prepare`) the duration is a constant: no charge.
+            if let Some(tails) = self.tails[s] {
                 // The duration is at most max(N, lo) (the upper clamp only
                 // shortens it): N itself, charged with the clamped mass when
                 // that is small, else N shifted just enough (`floor_shift`
                 // for the path `N` itself, with its tail computed once a run).
-                let tails = self.tails[s];
                 let (delta, c) = floor_shift(&duration_path(m, sd), lo, budget, || tails.below_lo);
                 charge += c;
                 g.mean += m + delta;

@@ -140,9 +140,8 @@ pub struct State {
 #[derive(Clone)]
 struct ScoreMemo {
     entries: HashMap<Vec<Vec<JobId>>, (Score, Vec<JobId>)>,
-    /// Jobs held over all entries, against `capacity`.
-    jobs: usize,
-    /// The most jobs held before it starts afresh ([`MEMO_JOBS`]).
+    /// The most jobs held over all entries (every schedule of a search has
+    /// them all) before it starts afresh ([`MEMO_JOBS`]).
     capacity: usize,
 }
 
@@ -150,7 +149,6 @@ impl Default for ScoreMemo {
     fn default() -> Self {
         ScoreMemo {
             entries: HashMap::new(),
-            jobs: 0,
             capacity: MEMO_JOBS,
         }
     }
@@ -167,25 +165,15 @@ impl ScoreMemo {
     }
 
     fn remember(&mut self, candidate: &Candidate) {
-        let jobs = candidate
-            .schedule
-            .lists()
-            .iter()
-            .map(Vec::len)
-            .sum::<usize>()
-            .max(1);
-        if self.jobs + jobs > self.capacity {
+        let lists = candidate.schedule.lists();
+        let jobs = lists.iter().map(Vec::len).sum::<usize>().max(1);
+        if !self.entries.contains_key(lists) && (self.entries.len() + 1) * jobs > self.capacity {
             self.entries.clear();
-            self.jobs = 0;
         }
-        let lists = candidate.schedule.lists().to_vec();
-        if self
-            .entries
-            .insert(lists, (candidate.score, candidate.critical.clone()))
-            .is_none()
-        {
-            self.jobs += jobs;
-        }
+        self.entries.insert(
+            lists.to_vec(),
+            (candidate.score, candidate.critical.clone()),
+        );
     }
 }
 
@@ -914,22 +902,19 @@ fn score_child(
             return Ok(None);
         }
     }
+    let Ok(schedule) = Schedule::new(problem.problem, lists) else {
+        return Err(());
+    };
     // The screen passed, so `score_below` would run the bound (its own
     // nominal test is the screen's with a lower estimate): a remembered
     // score is what it would return.
-    if let Some((score, critical)) = memo.get(&lists) {
-        let Ok(schedule) = Schedule::new(problem.problem, lists) else {
-            return Err(());
-        };
+    if let Some((score, critical)) = memo.get(schedule.lists()) {
         return Ok(Some(Child::Remembered(Candidate {
             schedule,
             score: *score,
             critical: critical.clone(),
         })));
     }
-    let Ok(schedule) = Schedule::new(problem.problem, lists) else {
-        return Err(());
-    };
     plan.rebuild(problem.problem, &schedule);
     let Some(score) = scorer.score_below(problem.problem, &schedule, plan, objective, threshold)
     else {
@@ -1528,6 +1513,17 @@ mod tests {
         children
     }
 
+    /// The same candidates, field by field, the scores to the bit.
+    fn assert_same_candidates(a: &[Candidate], b: &[Candidate]) {
+        assert_eq!(a.len(), b.len());
+        for (a, b) in a.iter().zip(b) {
+            assert_eq!(a.schedule, b.schedule);
+            assert_eq!(a.score.z.to_bits(), b.score.z.to_bits());
+            assert_eq!(a.score, b.score);
+            assert_eq!(a.critical, b.critical);
+        }
+    }
+
     #[test]
     fn a_remembered_score_is_the_one_the_bound_gives_again() {
         let problem = generated_problem(50, 3, 2);
@@ -1548,13 +1544,7 @@ mod tests {
             let again = score_lists(&sp, children.clone(), threshold, None, &mut fresh);
             assert_eq!(bounded.remembered, 0);
             assert_eq!(again.remembered, again.candidates.len() as u64);
-            assert_eq!(again.candidates.len(), bounded.candidates.len());
-            for (a, b) in again.candidates.iter().zip(&bounded.candidates) {
-                assert_eq!(a.schedule, b.schedule);
-                assert_eq!(a.score.z.to_bits(), b.score.z.to_bits());
-                assert_eq!(a.score, b.score);
-                assert_eq!(a.critical, b.critical);
-            }
+            assert_same_candidates(&again.candidates, &bounded.candidates);
             assert_eq!(again.rejected, bounded.rejected);
         }
     }
@@ -1579,15 +1569,10 @@ mod tests {
                 .count();
             assert_eq!(held > 0, round == 1);
             let scored = score_lists(&sp, children.clone(), f64::INFINITY, None, &mut small);
-            assert!(small.jobs <= 100 && small.entries.len() <= 2);
+            assert!(small.entries.len() * 50 <= 100 && !small.entries.is_empty());
             // Only what the memo held when the call began is remembered.
             assert_eq!(scored.remembered, held as u64);
-            for (a, b) in scored.candidates.iter().zip(&reference.candidates) {
-                assert_eq!(
-                    (&a.schedule, a.score, &a.critical),
-                    (&b.schedule, b.score, &b.critical)
-                );
-            }
+            assert_same_candidates(&scored.candidates, &reference.candidates);
         }
         assert!(unbounded.entries.len() > 2);
     }
