@@ -171,7 +171,11 @@ fn comparable(trace: &proficio::online::Trace) -> Value {
 
 /// `proficio simulate examples/lego-cell.json --strategy exploit --seed S
 /// --json` as it was before transfer and the new diversity term: with
-/// transfer 0 every exploit trace is the same, to the bit.
+/// transfer 0 every exploit trace is the same, to the bit. (The traces of
+/// seed 0 and of the re-planned seed 1 were written again when the search's
+/// restart became an iterated local search, which took seed 0's round 1 to
+/// another schedule of the same score and seed 1's fifth round to other
+/// re-plans; seed 1's without re-planning is the original.)
 #[test]
 fn without_transfer_exploit_traces_are_the_old_ones() {
     let fixtures = [

@@ -105,13 +105,14 @@ pub fn run(args: &SolveArgs) -> Result<(), Failure> {
     let seconds = result.elapsed.as_secs_f64();
     writeln!(
         err,
-        "proficio: {} generations, {} schedules scored ({} through the bound, {} remembered from an earlier generation, the rest screened out by a lower bound of their objective) in {:.2} s ({:.0} per second){}",
+        "proficio: {} generations, {} schedules scored ({} through the bound, {} remembered from an earlier generation, the rest screened out by a lower bound of their objective) in {:.2} s ({:.0} per second), {} restarts from the best{}",
         result.generations,
         result.evaluations,
         result.bounded,
         result.remembered,
         seconds,
         result.evaluations as f64 / seconds.max(1e-9),
+        result.restarts,
         match result.stop {
             Stop::Time => ", stopped by the time limit",
             Stop::Generations => "",

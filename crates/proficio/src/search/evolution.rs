@@ -22,10 +22,21 @@
 //! generation, drawn before the parallel scoring, so a seed and a generation
 //! limit give the same schedule whatever the number of threads.
 //!
-//! Each generation also tries moves of the best schedule's critical jobs to
-//! every position their precedences allow, and after 100 generations without
-//! improvement it restarts: randomised list schedules and heavily mutated
-//! copies of the best compete with the population.
+//! Each generation also tries moves of the population's best schedule's
+//! critical jobs to every position their precedences allow.
+//!
+//! After 100 generations in which the population's best did not improve, the
+//! search restarts as an iterated local search does (Lourenço, Martin and
+//! Stützle, "Iterated local search", Handbook of Metaheuristics, 2003): the
+//! population is replaced by copies of the best schedule found so far (the
+//! elite), each kicked by 2 to 15 random moves, and evolves from there. The
+//! elite is kept aside, so a restart never loses it, and the search returns
+//! it. A population converges on one local optimum of the move neighbourhood
+//! within a second or two, and on generated problems the local optima of
+//! different seeds differed by up to 4% of the 95% makespan: children of
+//! that population (even heavily mutated ones) lose to its converged members
+//! and never enter it, whereas a whole population of kicked copies gets the
+//! generations to descend into a neighbouring basin.
 //!
 //! Jobs that are pinned keep their agent and their place at the head of its
 //! list: mutations neither move them nor put a job before them.
@@ -127,6 +138,11 @@ pub struct State {
     /// earlier generation (the search keeps the scores it ran through the
     /// bound, by the lists) instead of run through the bound again.
     pub remembered: u64,
+    /// The best candidate found so far, which a restart keeps aside while the
+    /// population moves on (see the module documentation).
+    pub elite: Candidate,
+    /// Restarts so far.
+    pub restarts: u64,
     memo: ScoreMemo,
 }
 
@@ -184,8 +200,14 @@ impl std::fmt::Debug for ScoreMemo {
 }
 
 impl State {
-    /// The best candidate.
+    /// The best candidate found so far (the elite).
     pub fn best(&self) -> &Candidate {
+        &self.elite
+    }
+
+    /// The best candidate of the current population: the schedule the
+    /// generation's local moves and repairs start from.
+    pub fn leader(&self) -> &Candidate {
         &self.population[0]
     }
 }
@@ -309,6 +331,8 @@ pub struct SearchResult {
     /// Of those, the ones whose score was remembered from an earlier
     /// generation instead of run through the bound again.
     pub remembered: u64,
+    /// Restarts from kicked copies of the elite (see the module documentation).
+    pub restarts: u64,
     /// Time taken.
     pub elapsed: Duration,
     /// Why it stopped.
@@ -359,6 +383,7 @@ pub fn run(
         evaluations: state.evaluations,
         bounded: state.bounded,
         remembered: state.remembered,
+        restarts: state.restarts,
         elapsed: clock.elapsed(),
         stop,
         history,
@@ -374,8 +399,17 @@ struct Moves<'a> {
     ancestors: Option<Vec<Vec<u64>>>,
 }
 
-/// Generations without improvement of the best before a restart.
+/// Generations without improvement of the population's best before a restart.
 const STALL_GENERATIONS: usize = 100;
+
+/// Random moves of the elite per kicked copy at a restart: the `k`-th copy
+/// gets `KICK_MOVES.0 + k % KICK_MOVES.1` of them, so the new population
+/// holds near and far neighbours of the elite alike. On ten noisy 40-job
+/// problems (three seeds each, 5 s) the search's 95% makespans came out at
+/// 0.9951 of the restart before (fresh and heavily mutated children offered
+/// to the converged population) with kicks of 2 to 9 moves, and 0.9938 with
+/// 2 to 15.
+const KICK_MOVES: (usize, usize) = (2, 14);
 
 /// Problems up to this many jobs get an ancestry table (n^2 bits).
 const ANCESTRY_LIMIT: usize = 4096;
@@ -1133,7 +1167,10 @@ impl SearchMethod for Evolution {
         population.extend(rest.candidates);
         let bounded = population.len() as u64 - remembered;
         sort_population(&mut population);
+        let elite = population[0].clone();
         State {
+            elite,
+            restarts: 0,
             population,
             generation: 0,
             evaluations,
@@ -1149,78 +1186,86 @@ impl SearchMethod for Evolution {
         let moves = Moves::new(problem.problem, &problem.pinned);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(state.generation as u64);
+        let restart = state.stalled >= STALL_GENERATIONS;
         let mut children = Vec::with_capacity(self.offspring);
-        for _ in 0..self.offspring {
-            let parent = tournament(&state.population, self.tournament, &mut rng);
-            let parent = &state.population[parent];
-            if let Some(c) =
-                child_lists(&moves, parent.schedule.lists(), &parent.critical, &mut rng)
-            {
-                children.push(c);
-            }
-        }
-        children.extend(critical_neighbours(
-            &moves,
-            state.best(),
-            self.offspring,
-            &mut rng,
-        ));
-        // A restart when stalled: fresh randomised list schedules (without
-        // pinned jobs, which they would not respect) and heavily mutated
-        // copies of the best compete with the population, to leave a local
-        // optimum of the move neighbourhood.
-        if state.stalled >= STALL_GENERATIONS {
+        if restart {
+            // The population is replaced by kicked copies of the elite (see
+            // the module documentation); this generation breeds nothing else.
             state.stalled = 0;
-            for k in 0..self.offspring {
-                if k % 2 == 0 && problem.pinned.is_empty() {
-                    let fresh = crate::search::greedy::randomized(problem.problem, &mut rng);
-                    children.push(fresh.lists().to_vec());
-                } else {
-                    let mut lists = state.best().schedule.lists().to_vec();
-                    for _ in 0..8 {
-                        moves.mutate(&mut lists, &[], &mut rng);
-                    }
-                    children.push(lists);
+            state.restarts += 1;
+            for k in 0..self.population.max(1) {
+                let mut lists = state.elite.schedule.lists().to_vec();
+                for _ in 0..KICK_MOVES.0 + k % KICK_MOVES.1 {
+                    moves.mutate(&mut lists, &[], &mut rng);
+                }
+                children.push(lists);
+            }
+        } else {
+            for _ in 0..self.offspring {
+                let parent = tournament(&state.population, self.tournament, &mut rng);
+                let parent = &state.population[parent];
+                if let Some(c) =
+                    child_lists(&moves, parent.schedule.lists(), &parent.critical, &mut rng)
+                {
+                    children.push(c);
                 }
             }
-        }
-        if let Some(repair) = self.repair
-            && state.generation.is_multiple_of(repair.every.max(1))
-        {
-            children.extend(self.repaired(problem, state.best(), &repair, &mut rng));
-        }
-        if let Some(rescue) = self.rescue
-            && !state.best().score.robust
-            && state.generation.is_multiple_of(rescue.every.max(1))
-        {
-            // Every other rescue frees the beginning of every agent's list
-            // rather than the chain's agents' only.
-            let wide = (state.generation / rescue.every.max(1)) % 2 == 1;
-            children.extend(self.rescued(problem, state.best(), &rescue, wide));
+            children.extend(critical_neighbours(
+                &moves,
+                state.leader(),
+                self.offspring,
+                &mut rng,
+            ));
+            if let Some(repair) = self.repair
+                && state.generation.is_multiple_of(repair.every.max(1))
+            {
+                children.extend(self.repaired(problem, state.leader(), &repair, &mut rng));
+            }
+            if let Some(rescue) = self.rescue
+                && !state.leader().score.robust
+                && state.generation.is_multiple_of(rescue.every.max(1))
+            {
+                // Every other rescue frees the beginning of every agent's list
+                // rather than the chain's agents' only.
+                let wide = (state.generation / rescue.every.max(1)) % 2 == 1;
+                children.extend(self.rescued(problem, state.leader(), &rescue, wide));
+            }
         }
         // Screen only once the population is full of robust schedules: then a
-        // child must beat the worst of them to enter.
+        // child must beat the worst of them to enter. A restart's kicked
+        // copies make the new population, so none is screened out.
         let cap = self.population.max(1);
-        let threshold =
-            if state.population.len() >= cap && state.population.iter().all(|c| c.score.robust) {
-                state.population[cap - 1].score.z
-            } else {
-                f64::INFINITY
-            };
-        let before = state.best().score;
+        let threshold = if !restart
+            && state.population.len() >= cap
+            && state.population.iter().all(|c| c.score.robust)
+        {
+            state.population[cap - 1].score.z
+        } else {
+            f64::INFINITY
+        };
+        let before = state.leader().score;
         let offered = children.len() as u64;
         let scored = score_lists(problem, children, threshold, self.deadline, &mut state.memo);
         state.rejected += scored.rejected;
         state.evaluations += offered - scored.rejected - scored.skipped;
         state.bounded += scored.candidates.len() as u64 - scored.remembered;
         state.remembered += scored.remembered;
-        state.population.extend(scored.candidates);
+        // A restart whose copies all came too late (past the time limit) or
+        // all contradicted the precedences leaves the population as it was.
+        if restart && !scored.candidates.is_empty() {
+            state.population = scored.candidates;
+        } else {
+            state.population.extend(scored.candidates);
+        }
         sort_population(&mut state.population);
         keep_distinct(&mut state.population, self.population.max(1));
-        if state.best().score.rank(&before).is_lt() {
+        if state.leader().score.rank(&before).is_lt() {
             state.stalled = 0;
         } else {
             state.stalled += 1;
+        }
+        if state.leader().score.rank(&state.elite.score).is_lt() {
+            state.elite = state.leader().clone();
         }
         state.generation += 1;
     }
@@ -1387,6 +1432,75 @@ mod tests {
         for pair in result.history.windows(2) {
             assert!(pair[1].1.rank(&pair[0].1).is_le());
         }
+    }
+
+    #[test]
+    fn a_stalled_population_restarts_from_kicked_copies_of_the_elite() {
+        let problem = generated_problem(30, 3, 4);
+        let sp = unpinned(&problem);
+        let mut evolution = Evolution::default();
+        let mut state = evolution.init(&sp, earliest_deadline_first(&problem), 5);
+        for _ in 0..20 {
+            evolution.next_generation(&sp, &mut state, 5);
+        }
+        assert_eq!(state.restarts, 0);
+        let elite = state.elite.clone();
+        let before: Vec<Schedule> = state
+            .population
+            .iter()
+            .map(|c| c.schedule.clone())
+            .collect();
+        state.stalled = STALL_GENERATIONS;
+        evolution.next_generation(&sp, &mut state, 5);
+        assert_eq!(state.restarts, 1);
+        // The elite stays (a kicked copy could only better it), the
+        // population is new: kicked copies, most of them valid and distinct
+        // (a kick can make a cycle across agents, or repeat another) and not
+        // in the population before (a kick of a few moves can land on one of
+        // its members, which were all near the elite).
+        assert!(state.elite.score.rank(&elite.score).is_le());
+        assert!(state.population.len() <= evolution.population);
+        let new = state
+            .population
+            .iter()
+            .filter(|c| !before.contains(&c.schedule))
+            .count();
+        assert!(new > evolution.population / 2, "{new} new");
+        // The elite is never behind the population, whether a kick bettered
+        // it or not.
+        assert!(state.elite.score.rank(&state.leader().score).is_le());
+    }
+
+    #[test]
+    fn a_search_that_restarts_returns_the_best_it_has_seen() {
+        let problem = generated_problem(20, 3, 6);
+        let sp = unpinned(&problem);
+        let limits = Limits {
+            generations: Some(600),
+            time: None,
+        };
+        let mut best_seen = None::<Score>;
+        let result = run(
+            &mut Evolution::default(),
+            &sp,
+            earliest_deadline_first(&problem),
+            3,
+            limits,
+            &mut |progress| {
+                if best_seen.is_none_or(|b| progress.best.rank(&b).is_lt()) {
+                    best_seen = Some(progress.best);
+                }
+            },
+        );
+        assert!(result.restarts > 0, "600 generations of 20 jobs stall");
+        // The reported best never gets worse across restarts, and it is the
+        // best the observer saw.
+        for pair in result.history.windows(2) {
+            assert!(pair[1].1.rank(&pair[0].1).is_le());
+        }
+        assert_eq!(Some(result.best.score), best_seen);
+        let rescored = Scorer::default().score(&problem, &result.best.schedule, &sp.objective);
+        assert_eq!(rescored, result.best.score);
     }
 
     /// The neighbourhood built whole, as it once was: the reference that the
