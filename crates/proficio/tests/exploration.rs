@@ -171,11 +171,10 @@ fn comparable(trace: &proficio::online::Trace) -> Value {
 
 /// `proficio simulate examples/lego-cell.json --strategy exploit --seed S
 /// --json` as it was before transfer and the new diversity term: with
-/// transfer 0 every exploit trace is the same, to the bit. (The traces of
-/// seed 0 and of the re-planned seed 1 were written again when the search's
-/// restart became an iterated local search, which took seed 0's round 1 to
-/// another schedule of the same score and seed 1's fifth round to other
-/// re-plans; seed 1's without re-planning is the original.)
+/// transfer 0 every exploit trace is the same, to the bit. (The traces were
+/// written again when the search's restart became an iterated local search,
+/// which took round 1 of seed 0 and round 5 of seed 1 to other schedules of
+/// the same expected makespan, and so to other observations after them.)
 #[test]
 fn without_transfer_exploit_traces_are_the_old_ones() {
     let fixtures = [

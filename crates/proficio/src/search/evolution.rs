@@ -25,7 +25,7 @@
 //! Each generation also tries moves of the population's best schedule's
 //! critical jobs to every position their precedences allow.
 //!
-//! After 100 generations in which the population's best did not improve, the
+//! After 25 generations in which the population's best did not improve, the
 //! search restarts as an iterated local search does (Lourenço, Martin and
 //! Stützle, "Iterated local search", Handbook of Metaheuristics, 2003): the
 //! population is replaced by copies of the best schedule found so far (the
@@ -399,8 +399,11 @@ struct Moves<'a> {
     ancestors: Option<Vec<Vec<u64>>>,
 }
 
-/// Generations without improvement of the population's best before a restart.
-const STALL_GENERATIONS: usize = 100;
+/// Generations without improvement of the population's best before a
+/// restart. On the ten noisy 40-job problems (three seeds each, 5 s, kicks of
+/// 2 to 15 moves) the search's 95% makespans came out at 0.9963, 0.9933,
+/// 0.9895 and 0.9917 of the old restart's after 100, 50, 25 and 10.
+const STALL_GENERATIONS: usize = 25;
 
 /// Random moves of the elite per kicked copy at a restart: the `k`-th copy
 /// gets `KICK_MOVES.0 + k % KICK_MOVES.1` of them, so the new population
