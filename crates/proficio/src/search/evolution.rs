@@ -32,11 +32,11 @@
 //! elite), each kicked by 2 to 15 random moves, and evolves from there. The
 //! elite is kept aside, so a restart never loses it, and the search returns
 //! it. A population converges on one local optimum of the move neighbourhood
-//! within a second or two, and on generated problems the local optima of
-//! different seeds differed by up to 4% of the 95% makespan: children of
-//! that population (even heavily mutated ones) lose to its converged members
-//! and never enter it, whereas a whole population of kicked copies gets the
-//! generations to descend into a neighbouring basin.
+//! within a second or two, and on noisy 40-job benchmark problems the local
+//! optima of different seeds differed by up to 4% of the 95% makespan:
+//! children of that population (even heavily mutated ones) lose to its
+//! converged members and never enter it, whereas a whole population of
+//! kicked copies gets the generations to descend into a neighbouring basin.
 //!
 //! Jobs that are pinned keep their agent and their place at the head of its
 //! list: mutations neither move them nor put a job before them.
@@ -408,10 +408,10 @@ const STALL_GENERATIONS: usize = 25;
 /// Random moves of the elite per kicked copy at a restart: the `k`-th copy
 /// gets `KICK_MOVES.0 + k % KICK_MOVES.1` of them, so the new population
 /// holds near and far neighbours of the elite alike. On ten noisy 40-job
-/// problems (three seeds each, 5 s) the search's 95% makespans came out at
-/// 0.9951 of the restart before (fresh and heavily mutated children offered
-/// to the converged population) with kicks of 2 to 9 moves, and 0.9938 with
-/// 2 to 15.
+/// problems (three seeds each, 5 s, restarts after 100 stalled generations)
+/// the search's 95% makespans came out at 0.9951 of the restart before
+/// (fresh and heavily mutated children offered to the converged population)
+/// with kicks of 2 to 9 moves, and 0.9938 with 2 to 15.
 const KICK_MOVES: (usize, usize) = (2, 14);
 
 /// Problems up to this many jobs get an ancestry table (n^2 bits).
