@@ -857,21 +857,14 @@ fn score_lists(
             // Nothing in a child's score runs on rayon, so the thread cannot
             // start another child while it holds its workspace; the fresh
             // one is only a guard against that changing.
-            CHILD_WORKSPACE.with(|cell| match cell.try_borrow_mut() {
-                Ok(mut workspace) => Some(score_child(
-                    problem,
-                    lists,
-                    threshold,
-                    known,
-                    &mut workspace,
-                )),
-                Err(_) => Some(score_child(
-                    problem,
-                    lists,
-                    threshold,
-                    known,
-                    &mut ChildWorkspace::default(),
-                )),
+            CHILD_WORKSPACE.with(|cell| {
+                let mut fresh = None;
+                let mut kept = cell.try_borrow_mut();
+                let workspace = match &mut kept {
+                    Ok(kept) => &mut **kept,
+                    Err(_) => fresh.insert(ChildWorkspace::default()),
+                };
+                Some(score_child(problem, lists, threshold, known, workspace))
             })
         })
         .collect();
