@@ -38,6 +38,14 @@
 //! converged members and never enter it, whereas a whole population of
 //! kicked copies gets the generations to descend into a neighbouring basin.
 //!
+//! The CP engine works inside the search in two ways ([`Repair`]). The
+//! repair re-optimises a dozen jobs of the population's best every few
+//! generations, and backs off (twice as far apart each time, up to
+//! [`REPAIR_BACKOFF`] times) while it finds nothing better. The rescue is
+//! aimed at the deadline the population's best misses most, and runs only
+//! until some schedule meets every deadline: after a restart from a robust
+//! elite, selection alone puts the kicked copies that meet them first.
+//!
 //! Jobs that are pinned keep their agent and their place at the head of its
 //! list: mutations neither move them nor put a job before them.
 
@@ -143,6 +151,12 @@ pub struct State {
     pub elite: Candidate,
     /// Restarts so far.
     pub restarts: u64,
+    /// Generations from one repair to the next: [`Repair::every`], doubled
+    /// after each repair that finds nothing better, up to
+    /// [`REPAIR_BACKOFF`] times it, and back to it after one that does.
+    pub repair_interval: usize,
+    /// The generation of the next repair.
+    pub next_repair: usize,
     memo: ScoreMemo,
 }
 
@@ -242,7 +256,8 @@ pub struct Evolution {
     /// Large-neighbourhood repair of the best schedule by the CP engine
     /// (`None`: mutations only).
     pub repair: Option<Repair>,
-    /// While the best schedule misses a deadline, a repair aimed at it
+    /// While no schedule found so far (the elite) meets every deadline, a
+    /// repair of the population's best aimed at the one it misses most
     /// ([`rescue_neighbourhood`] and [`rescue_window`] in turn); `None`: none.
     pub rescue: Option<Repair>,
 }
@@ -259,7 +274,9 @@ pub struct Evolution {
 /// leaves the local optima where the mutations stall.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Repair {
-    /// Generations between repairs (0 or 1: every generation).
+    /// Generations between repairs (0 or 1: every generation) while they
+    /// find better schedules; the search backs off from repairs that do not
+    /// ([`State::repair_interval`]).
     pub every: usize,
 
     /// Jobs freed per repair.
@@ -413,6 +430,15 @@ const STALL_GENERATIONS: usize = 25;
 /// (fresh and heavily mutated children offered to the converged population)
 /// with kicks of 2 to 9 moves, and 0.9938 with 2 to 15.
 const KICK_MOVES: (usize, usize) = (2, 14);
+
+/// How far the search backs off from repairs that find nothing: at most
+/// this many times [`Repair::every`] generations between two. A repair costs
+/// as much as 15 to 60 generations of mutations on 40 jobs, and once the
+/// restarts explore the local optima it rarely improves on their best:
+/// repairing every 20 generations took three quarters of a 10 s search on
+/// the HybridNet instances, and its makespans were 0.5% longer than the same
+/// search's without any repair (BENCHMARKS.md, "Repairs that back off").
+const REPAIR_BACKOFF: usize = 64;
 
 /// Problems up to this many jobs get an ancestry table (n^2 bits).
 const ANCESTRY_LIMIT: usize = 4096;
@@ -1167,6 +1193,8 @@ impl SearchMethod for Evolution {
         State {
             elite,
             restarts: 0,
+            repair_interval: self.repair.map_or(1, |r| r.every.max(1)),
+            next_repair: 0,
             population,
             generation: 0,
             evaluations,
@@ -1213,12 +1241,25 @@ impl SearchMethod for Evolution {
                 &mut rng,
             ));
             if let Some(repair) = self.repair
-                && state.generation.is_multiple_of(repair.every.max(1))
+                && state.generation >= state.next_repair
             {
-                children.extend(self.repaired(problem, state.leader(), &repair, &mut rng));
+                let repaired = self.repaired(problem, state.leader(), &repair, &mut rng);
+                let every = repair.every.max(1);
+                state.repair_interval = if repaired.is_some() {
+                    every
+                } else {
+                    (2 * state.repair_interval).min(REPAIR_BACKOFF * every)
+                };
+                state.next_repair = state.generation + state.repair_interval;
+                children.extend(repaired);
             }
+            // Only while no schedule so far meets every deadline: after a
+            // restart from a robust elite, the kicked copies that miss one
+            // fall behind those that do by selection alone, and rescuing
+            // them cost a third of the generations of a 10 s search on the
+            // HybridNet instances, for no shorter makespans.
             if let Some(rescue) = self.rescue
-                && !state.leader().score.robust
+                && !state.elite.score.robust
                 && state.generation.is_multiple_of(rescue.every.max(1))
             {
                 // Every other rescue frees the beginning of every agent's list
@@ -1465,6 +1506,116 @@ mod tests {
         // The elite is never behind the population, whether a kick bettered
         // it or not.
         assert!(state.elite.score.rank(&state.leader().score).is_le());
+    }
+
+    /// Two people and four jobs of 10 s, no deadlines: 20 s at best.
+    fn four_jobs() -> Problem {
+        two_people(
+            "",
+            r#"{"id": "j1", "task": "t"}, {"id": "j2", "task": "t"}, {"id": "j3", "task": "t"},
+               {"id": "j4", "task": "t"}"#,
+            "",
+        )
+    }
+
+    /// An evolution that breeds nothing (one candidate, no offspring), so
+    /// that only its repair or rescue can change the population.
+    fn repairs_only(repair: Option<Repair>, rescue: Option<Repair>) -> Evolution {
+        Evolution {
+            population: 1,
+            offspring: 0,
+            repair,
+            rescue,
+            ..Evolution::default()
+        }
+    }
+
+    fn every_two_generations() -> Repair {
+        Repair {
+            every: 2,
+            size: 4,
+            steps: 3_000,
+            seconds: 5.0,
+            surrogate: Surrogate::Mean,
+        }
+    }
+
+    #[test]
+    fn repairs_that_find_nothing_come_ever_further_apart_up_to_the_limit() {
+        let problem = four_jobs();
+        let sp = unpinned(&problem);
+        let mut evolution = repairs_only(Some(every_two_generations()), None);
+        // The optimum already: no repair can better it.
+        let optimal = schedule_of(&problem, &[&["j1", "j2"], &["j3", "j4"]]);
+        let mut state = evolution.init(&sp, optimal, 1);
+        let mut repaired_at = Vec::new();
+        for _ in 0..40 {
+            // No restart: a kicked copy could give a repair something to find.
+            state.stalled = 0;
+            let due = state.next_repair;
+            let generation = state.generation;
+            evolution.next_generation(&sp, &mut state, 1);
+            if generation == due {
+                repaired_at.push(generation);
+            }
+        }
+        // Every 2 generations at first, then 4, 8, 16 and 32 apart.
+        assert_eq!(repaired_at, vec![0, 4, 12, 28]);
+        assert_eq!((state.repair_interval, state.next_repair), (32, 60));
+        // The interval stops growing at REPAIR_BACKOFF times `every`.
+        state.repair_interval = 2 * REPAIR_BACKOFF;
+        state.next_repair = state.generation;
+        evolution.next_generation(&sp, &mut state, 1);
+        assert_eq!(state.repair_interval, 2 * REPAIR_BACKOFF);
+        assert!((state.leader().score.z - 20.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_repair_that_finds_a_better_schedule_brings_the_next_one_back_to_every() {
+        let problem = four_jobs();
+        let sp = unpinned(&problem);
+        let mut evolution = repairs_only(Some(every_two_generations()), None);
+        // 30 s: three jobs on one person.
+        let slow = schedule_of(&problem, &[&["j1", "j2", "j3"], &["j4"]]);
+        let mut state = evolution.init(&sp, slow, 1);
+        // (The bound's quantile of a deterministic makespan is it to 1e-9.)
+        assert!((state.leader().score.z - 30.0).abs() < 1e-6);
+        state.repair_interval = 32;
+        evolution.next_generation(&sp, &mut state, 1);
+        assert!(
+            (state.leader().score.z - 20.0).abs() < 1e-6,
+            "the repair's schedule joins"
+        );
+        assert_eq!((state.repair_interval, state.next_repair), (2, 2));
+    }
+
+    #[test]
+    fn the_rescue_runs_only_while_no_schedule_so_far_meets_every_deadline() {
+        let problem = one_tight_deadline();
+        let sp = unpinned(&problem);
+        let rescue = Repair {
+            every: 1,
+            size: 16,
+            ..every_two_generations()
+        };
+        let mut evolution = repairs_only(None, Some(rescue));
+        let missing = schedule_of(&problem, &[&["j1", "j2", "j3"], &["j4", "j5", "j6"]]);
+        // Nothing meets j6's deadline yet: the rescue moves j6 first.
+        let mut state = evolution.init(&sp, missing.clone(), 1);
+        assert!(!state.elite.score.robust);
+        evolution.next_generation(&sp, &mut state, 1);
+        assert!(state.leader().score.robust);
+        let robust_elite = state.elite.clone();
+        assert!(robust_elite.score.robust);
+        // A population (as after a restart) whose best misses the deadline,
+        // with a robust elite aside: no rescue, the population stays.
+        let mut state = evolution.init(&sp, missing.clone(), 1);
+        state.elite = robust_elite;
+        for _ in 0..3 {
+            evolution.next_generation(&sp, &mut state, 1);
+        }
+        assert!(!state.leader().score.robust);
+        assert_eq!(state.leader().schedule, missing);
     }
 
     #[test]
