@@ -49,6 +49,7 @@
 //! Jobs that are pinned keep their agent and their place at the head of its
 //! list: mutations neither move them nor put a job before them.
 
+use rustc_hash::FxHashMap;
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
@@ -169,7 +170,10 @@ pub struct State {
 /// depend on what is remembered, or on when it is forgotten.
 #[derive(Clone)]
 struct ScoreMemo {
-    entries: HashMap<Vec<Vec<JobId>>, (Score, Vec<JobId>)>,
+    /// Fx-hashed: SipHash of the lists was 4% of a search's time (50 jobs x
+    /// 3 agents, one thread), and the keys are the search's own schedules,
+    /// not input an adversary could choose.
+    entries: FxHashMap<Vec<Vec<JobId>>, (Score, Vec<JobId>)>,
     /// The most jobs held over all entries (every schedule of a search has
     /// them all) before it starts afresh ([`MEMO_JOBS`]).
     capacity: usize,
@@ -178,7 +182,7 @@ struct ScoreMemo {
 impl Default for ScoreMemo {
     fn default() -> Self {
         ScoreMemo {
-            entries: HashMap::new(),
+            entries: FxHashMap::default(),
             capacity: MEMO_JOBS,
         }
     }
@@ -873,27 +877,36 @@ fn score_lists(
     // about a microsecond, and smaller tasks cost more in scheduling
     // between threads than they save.
     let known = &*memo;
-    let outcomes: Vec<Option<Result<Option<Child>, ()>>> = children
-        .into_par_iter()
-        .with_min_len(MIN_CHUNK)
-        .map(|lists| {
-            if deadline.is_some_and(|d| Instant::now() >= d) {
-                return None;
-            }
-            // Nothing in a child's score runs on rayon, so the thread cannot
-            // start another child while it holds its workspace; the fresh
-            // one is only a guard against that changing.
-            CHILD_WORKSPACE.with(|cell| {
-                let mut fresh = None;
-                let mut kept = cell.try_borrow_mut();
-                let workspace = match &mut kept {
-                    Ok(kept) => &mut **kept,
-                    Err(_) => fresh.insert(ChildWorkspace::default()),
-                };
-                Some(score_child(problem, lists, threshold, known, workspace))
-            })
+    let score = |lists: Vec<Vec<JobId>>| {
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            return None;
+        }
+        // Nothing in a child's score runs on rayon, so the thread cannot
+        // start another child while it holds its workspace; the fresh one is
+        // only a guard against that changing.
+        CHILD_WORKSPACE.with(|cell| {
+            let mut fresh = None;
+            let mut kept = cell.try_borrow_mut();
+            let workspace = match &mut kept {
+                Ok(kept) => &mut **kept,
+                Err(_) => fresh.insert(ChildWorkspace::default()),
+            };
+            Some(score_child(problem, lists, threshold, known, workspace))
         })
-        .collect();
+    };
+    // With one thread the children are scored in place: rayon would hand
+    // them to its one worker and put this thread to sleep until it is done,
+    // twice or more a generation (the yields and wake-ups were 3% of a
+    // one-thread search). The order, and so the result, is the same.
+    let outcomes: Vec<Option<Result<Option<Child>, ()>>> = if rayon::current_num_threads() > 1 {
+        children
+            .into_par_iter()
+            .with_min_len(MIN_CHUNK)
+            .map(&score)
+            .collect()
+    } else {
+        children.into_iter().map(&score).collect()
+    };
     let mut scored = Scored {
         candidates: Vec::new(),
         rejected: 0,
