@@ -41,7 +41,7 @@
 //! The CP engine works inside the search in two ways ([`Repair`]). The
 //! repair re-optimises a dozen jobs of the population's best every few
 //! generations, and backs off (twice as far apart each time, up to
-//! [`REPAIR_BACKOFF`] times) while it finds nothing better. The rescue is
+//! `REPAIR_BACKOFF` times) while it finds nothing better. The rescue is
 //! aimed at the deadline the population's best misses most, and runs only
 //! until some schedule meets every deadline: after a restart from a robust
 //! elite, selection alone puts the kicked copies that meet them first.
@@ -154,7 +154,7 @@ pub struct State {
     pub restarts: u64,
     /// Generations from one repair to the next: [`Repair::every`], doubled
     /// after each repair that finds nothing better, up to
-    /// [`REPAIR_BACKOFF`] times it, and back to it after one that does.
+    /// `REPAIR_BACKOFF` times it, and back to it after one that does.
     pub repair_interval: usize,
     /// The generation of the next repair.
     pub next_repair: usize,
