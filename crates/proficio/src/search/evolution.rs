@@ -294,6 +294,13 @@ pub struct Repair {
     pub surrogate: Surrogate,
 }
 
+impl Repair {
+    /// [`Repair::every`] as a number of generations (0 counts as 1).
+    fn interval(&self) -> usize {
+        self.every.max(1)
+    }
+}
+
 impl Default for Evolution {
     fn default() -> Self {
         Evolution {
@@ -1206,7 +1213,7 @@ impl SearchMethod for Evolution {
         State {
             elite,
             restarts: 0,
-            repair_interval: self.repair.map_or(1, |r| r.every.max(1)),
+            repair_interval: self.repair.map_or(1, |r| r.interval()),
             next_repair: 0,
             population,
             generation: 0,
@@ -1257,11 +1264,10 @@ impl SearchMethod for Evolution {
                 && state.generation >= state.next_repair
             {
                 let repaired = self.repaired(problem, state.leader(), &repair, &mut rng);
-                let every = repair.every.max(1);
                 state.repair_interval = if repaired.is_some() {
-                    every
+                    repair.interval()
                 } else {
-                    (2 * state.repair_interval).min(REPAIR_BACKOFF * every)
+                    (2 * state.repair_interval).min(REPAIR_BACKOFF * repair.interval())
                 };
                 state.next_repair = state.generation + state.repair_interval;
                 children.extend(repaired);
@@ -1273,11 +1279,11 @@ impl SearchMethod for Evolution {
             // HybridNet instances, for no shorter makespans.
             if let Some(rescue) = self.rescue
                 && !state.elite.score.robust
-                && state.generation.is_multiple_of(rescue.every.max(1))
+                && state.generation.is_multiple_of(rescue.interval())
             {
                 // Every other rescue frees the beginning of every agent's list
                 // rather than the chain's agents' only.
-                let wide = (state.generation / rescue.every.max(1)) % 2 == 1;
+                let wide = (state.generation / rescue.interval()) % 2 == 1;
                 children.extend(self.rescued(problem, state.leader(), &rescue, wide));
             }
         }
