@@ -709,7 +709,7 @@ fn child_lists(
     rng: &mut ChaCha8Rng,
 ) -> Option<Vec<Vec<JobId>>> {
     for _ in 0..4 {
-        let mut lists = parent.to_vec();
+        let mut lists = copy_with_room(parent, 3);
         let count = rng.random_range(1..=3usize);
         let mut changed = false;
         for _ in 0..count {
@@ -720,6 +720,21 @@ fn child_lists(
         }
     }
     None
+}
+
+/// A copy of `lists` in which each list has room for `room` more jobs: a
+/// child's moves insert into the copies, and a copy of exactly its length
+/// was reallocated at the first insertion (realloc was 3% of a search's
+/// instructions at 50 jobs x 3 agents).
+fn copy_with_room(lists: &[Vec<JobId>], room: usize) -> Vec<Vec<JobId>> {
+    lists
+        .iter()
+        .map(|list| {
+            let mut copy = Vec::with_capacity(list.len() + room);
+            copy.extend_from_slice(list);
+            copy
+        })
+        .collect()
 }
 
 /// Every move of a critical job of `best` to any position its precedences
@@ -811,7 +826,7 @@ fn critical_neighbours(
             if run.skips && position >= run.at {
                 position += 1;
             }
-            let mut next = lists.to_vec();
+            let mut next = copy_with_room(lists, 1);
             next[run.from].remove(run.at);
             next[run.to].insert(position, run.job);
             next

@@ -30,8 +30,6 @@
 //! so the two agree to the last bit: a child's screen and its later score
 //! never disagree about the threshold.
 
-use std::collections::VecDeque;
-
 use crate::constraints::precedence_release;
 use crate::ids::JobId;
 use crate::model::Problem;
@@ -40,26 +38,58 @@ use crate::timing::Tally;
 /// An upper bound of `P(N > 8)` for a standard normal `N` (6.2210e-16).
 const SF_8: f64 = 6.23e-16;
 
-/// Marks a job not yet placed in any list.
-const UNPLACED: u32 = u32::MAX;
+/// Marks a job not yet placed in any list, and a list's ends.
+const NONE: u32 = u32::MAX;
 
 /// Buffers of the nominal pass, kept between candidates.
 #[derive(Clone, Debug, Default)]
 pub struct NominalScreen {
-    agent_of: Vec<u32>,
-    position: Vec<u32>,
-    repetition: Vec<u32>,
+    placed: Vec<Placed>,
     indegree: Vec<u32>,
-    finish: Vec<f64>,
-    ready: VecDeque<u32>,
+    timed: Vec<Timed>,
+    /// Kahn's queue: every job enters it once, so a vector read from
+    /// `head` onwards is the queue, without a ring buffer's wrapping.
+    ready: Vec<u32>,
     done_per_task: Vec<Tally>,
     list_epoch: u64,
-    path: Vec<Path>,
     /// The risk and number of jobs for which `z` was computed, cached
     /// between candidates.
     risk: f64,
     jobs: usize,
     z: f64,
+}
+
+/// Where the lists put a job: read once from the lists, so that the pass
+/// looks up nothing in them.
+#[derive(Clone, Copy, Debug)]
+struct Placed {
+    /// The agent (`NONE` until the lists place the job).
+    agent: u32,
+    /// Its position in the agent's list.
+    position: u32,
+    /// Earlier jobs of the same task in that list.
+    repetition: u32,
+    /// The jobs before and after it in that list (`NONE` at the ends).
+    previous: u32,
+    next: u32,
+}
+
+impl Placed {
+    const UNPLACED: Placed = Placed {
+        agent: NONE,
+        position: 0,
+        repetition: 0,
+        previous: NONE,
+        next: NONE,
+    };
+}
+
+/// A job's nominal finish and the chain that releases it, written when the
+/// pass reaches the job and read only by the jobs after it.
+#[derive(Clone, Copy, Debug, Default)]
+struct Timed {
+    finish: f64,
+    path: Path,
 }
 
 /// What the screen found of one candidate.
@@ -118,42 +148,46 @@ impl NominalScreen {
         if lists.len() != problem.agents().len() {
             return None;
         }
-        self.agent_of.clear();
-        self.agent_of.resize(n, UNPLACED);
-        self.position.clear();
-        self.position.resize(n, 0);
-        self.repetition.clear();
-        self.repetition.resize(n, 0);
+        self.placed.clear();
+        self.placed.resize(n, Placed::UNPLACED);
+        // Every placed job's indegree and timing are written before they are
+        // read, so these two keep whatever they held.
+        self.indegree.resize(n, 0);
+        self.timed.resize(n, Timed::default());
         self.done_per_task
             .resize(problem.tasks().len(), Tally::default());
+        let mut listed = 0usize;
         for (a, list) in lists.iter().enumerate() {
             self.list_epoch += 1;
+            let mut previous = NONE;
             for (i, &job) in list.iter().enumerate() {
                 let j = job.index();
-                if j >= n || self.agent_of[j] != UNPLACED {
+                if j >= n || self.placed[j].agent != NONE {
                     return None;
                 }
                 let task = problem.job(job).task;
-                self.agent_of[j] = a as u32;
-                self.position[j] = i as u32;
-                self.repetition[j] = self.done_per_task[task.index()].next(self.list_epoch);
+                self.placed[j] = Placed {
+                    agent: a as u32,
+                    position: i as u32,
+                    repetition: self.done_per_task[task.index()].next(self.list_epoch),
+                    previous,
+                    next: NONE,
+                };
+                if previous != NONE {
+                    self.placed[previous as usize].next = j as u32;
+                }
+                self.indegree[j] = problem.predecessors(job).len() as u32 + u32::from(i > 0);
+                previous = j as u32;
             }
+            listed += list.len();
         }
-        if self.agent_of.contains(&UNPLACED) {
+        // No job is listed twice, so all are listed when the count is `n`.
+        if listed != n {
             return None;
         }
-        self.indegree.clear();
-        self.indegree.extend((0..n).map(|j| {
-            problem.predecessors(JobId::from_index(j)).len() as u32
-                + u32::from(self.position[j] > 0)
-        }));
         self.ready.clear();
         self.ready
             .extend((0..n as u32).filter(|&j| self.indegree[j as usize] == 0));
-        self.finish.clear();
-        self.finish.resize(n, 0.0);
-        self.path.clear();
-        self.path.resize(n, Path::default());
         if self.risk.to_bits() != problem.risk().to_bits() || self.jobs != n {
             // Each job whose upper clamp is treated as absent may exceed it
             // with probability at most SF_8 (see `Path`): that much risk is
@@ -162,32 +196,32 @@ impl NominalScreen {
             self.jobs = n;
             self.z = crate::normal::inverse_sf((problem.risk() + n as f64 * SF_8).min(1.0));
         }
-        let (mut makespan, mut sum, mut placed) = (0.0f64, 0.0f64, 0usize);
+        let (mut makespan, mut sum, mut head) = (0.0f64, 0.0f64, 0usize);
         let mut quantile_below = f64::NEG_INFINITY;
-        while let Some(j) = self.ready.pop_front() {
+        while let Some(&j) = self.ready.get(head) {
+            head += 1;
             let j = j as usize;
             let job = JobId::from_index(j);
-            let agent = self.agent_of[j] as usize;
-            let position = self.position[j] as usize;
-            // The start, and the path of jobs and waits that releases it.
-            let (mut t, mut path) = if position == 0 {
-                (0.0, Path::default())
-            } else {
-                let previous = lists[agent][position - 1].index();
-                (self.finish[previous], self.path[previous])
+            let placed = self.placed[j];
+            // The start, and the path of jobs and waits that releases it
+            // (`NONE`, at the head of a list, is past the end of `timed`).
+            let (mut t, mut path) = match self.timed.get(placed.previous as usize) {
+                Some(previous) => (previous.finish, previous.path),
+                None => (0.0, Path::default()),
             };
             for &(before, wait) in problem.predecessors(job) {
-                let release = precedence_release(self.finish[before.index()], wait);
+                let before = &self.timed[before.index()];
+                let release = precedence_release(before.finish, wait);
                 if release > t {
-                    path = self.path[before.index()];
+                    path = before.path;
                     path.constant += wait;
                 }
                 t = t.max(release);
             }
             let spec = problem.job(job);
-            let agent_id = crate::ids::AgentId::from_index(agent);
-            let same = self.repetition[j];
-            let mean = problem.job_mean(agent_id, spec.task, same, position as u32 - same)?;
+            let agent_id = crate::ids::AgentId::from_index(placed.agent as usize);
+            let same = placed.repetition;
+            let mean = problem.job_mean(agent_id, spec.task, same, placed.position - same)?;
             let duration = mean.clamp(spec.min, spec.max);
             // Below the duration: the normal draw itself when the upper
             // clamp is absent or 8 sd away (`max(N, min) >= N`), else the
@@ -201,7 +235,6 @@ impl NominalScreen {
             } else {
                 path.constant += spec.min;
             }
-            self.path[j] = path;
             // The square root is needed only when this path's quantile may
             // exceed the largest so far: `c + m + z sqrt(v) <= q` holds when
             // `q - c - m >= 0` and `(q - c - m)^2 >= z^2 v` (`z` is positive
@@ -212,23 +245,23 @@ impl NominalScreen {
                 quantile_below = quantile_below.max(path.quantile(self.z));
             }
             let f = t + duration;
-            self.finish[j] = f;
+            self.timed[j] = Timed { finish: f, path };
             makespan = makespan.max(f);
             sum += f;
-            placed += 1;
             for &s in problem.successors(job) {
                 self.indegree[s.index()] -= 1;
                 if self.indegree[s.index()] == 0 {
-                    self.ready.push_back(s.0);
+                    self.ready.push(s.0);
                 }
             }
-            if let Some(&next) = lists[agent].get(position + 1) {
-                self.indegree[next.index()] -= 1;
-                if self.indegree[next.index()] == 0 {
-                    self.ready.push_back(next.0);
+            if let Some(next) = self.indegree.get_mut(placed.next as usize) {
+                *next -= 1;
+                if *next == 0 {
+                    self.ready.push(placed.next);
                 }
             }
         }
+        let placed = head;
         (placed == n).then(|| Nominal {
             makespan,
             mean_finish: sum / n.max(1) as f64,
