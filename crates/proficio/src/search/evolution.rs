@@ -100,6 +100,9 @@ fn critical_chain(plan: &crate::timing::Plan, start: &[f64], finish: &[f64]) -> 
     chain_into(plan, start, finish, last)
 }
 
+/// Jobs a critical chain has room for before it grows.
+const CHAIN_CAPACITY: usize = 32;
+
 /// The chain of jobs that releases slot `s` (itself first): repeatedly the
 /// input whose finish plus wait equals the start, back to a job that
 /// started with nothing holding it.
@@ -109,7 +112,11 @@ fn chain_into(
     finish: &[f64],
     mut s: usize,
 ) -> Vec<JobId> {
-    let mut chain = vec![plan.job(s)];
+    // Room for a typical chain at once: grown from one job, every bounded
+    // child's chain was reallocated three or four times (a sixth of a
+    // search's allocations at 50 jobs x 3 agents).
+    let mut chain = Vec::with_capacity(CHAIN_CAPACITY.min(plan.len()));
+    chain.push(plan.job(s));
     loop {
         let (inputs, waits) = plan.inputs(s);
         let tolerance = 1e-9 * (1.0 + start[s].abs());
