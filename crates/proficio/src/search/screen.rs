@@ -282,8 +282,10 @@ mod tests {
 
     #[test]
     fn the_screen_agrees_with_the_plan_to_the_last_bit() {
+        // One screen for problems that grow and then shrink: its buffers
+        // keep what the last candidate left, and must not leak it.
         let mut screen = NominalScreen::default();
-        for (jobs, agents, seed) in [(12, 2, 1), (50, 3, 2), (120, 6, 3)] {
+        for (jobs, agents, seed) in [(12, 2, 1), (120, 6, 3), (50, 3, 2)] {
             let problem = generated_problem(jobs, agents, seed);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
             for _ in 0..20 {
