@@ -261,8 +261,8 @@ impl NominalScreen {
                 }
             }
         }
-        let placed = head;
-        (placed == n).then(|| Nominal {
+        // Every job left the queue unless the orders contradict the precedences.
+        (head == n).then(|| Nominal {
             makespan,
             mean_finish: sum / n.max(1) as f64,
             // A hair lower, so that rounding never lifts it above the bound.
