@@ -62,7 +62,9 @@ use crate::ids::{AgentId, JobId};
 use crate::model::Problem;
 use crate::schedule::Schedule;
 use crate::search::cp::{self, CpConfig, Surrogate};
-use crate::search::objective::{MakespanMode, Objective, Score, Scorer, diversity_of_lists};
+use crate::search::objective::{
+    MakespanMode, Objective, Score, Scorer, Threshold, diversity_of_lists,
+};
 use crate::search::screen::NominalScreen;
 
 /// The facts a search works on.
@@ -897,7 +899,7 @@ struct Scored {
 fn score_lists(
     problem: &SearchProblem<'_>,
     children: Vec<Vec<Vec<JobId>>>,
-    threshold: f64,
+    threshold: Threshold,
     deadline: Option<Instant>,
     memo: &mut ScoreMemo,
 ) -> Scored {
@@ -973,7 +975,7 @@ enum Child {
 fn score_child(
     problem: &SearchProblem<'_>,
     lists: Vec<Vec<JobId>>,
-    threshold: f64,
+    threshold: Threshold,
     memo: &ScoreMemo,
     (scorer, screen, plan): &mut ChildWorkspace,
 ) -> Result<Option<Child>, ()> {
@@ -984,7 +986,7 @@ fn score_child(
     let Some(nominal) = screen.nominal(problem.problem, &lists) else {
         return Err(());
     };
-    if threshold.is_finite() {
+    if threshold.is_set() {
         let z2 = if objective.lambda == 0.0 {
             0.0
         } else {
@@ -996,7 +998,7 @@ fn score_child(
             MakespanMode::Bound => nominal.makespan.max(nominal.quantile_below),
             MakespanMode::Mean => nominal.makespan,
         };
-        if z1_below + objective.lambda * z2 >= threshold {
+        if threshold.excludes(z1_below + objective.lambda * z2, nominal.mean_finish) {
             return Ok(None);
         }
     }
@@ -1222,8 +1224,8 @@ impl SearchMethod for Evolution {
         let others = lists.split_off(1);
         let offered = 1 + others.len() as u64;
         let mut memo = ScoreMemo::default();
-        let first = score_lists(problem, lists, f64::INFINITY, None, &mut memo);
-        let rest = score_lists(problem, others, f64::INFINITY, self.deadline, &mut memo);
+        let first = score_lists(problem, lists, Threshold::NONE, None, &mut memo);
+        let rest = score_lists(problem, others, Threshold::NONE, self.deadline, &mut memo);
         let rejected = first.rejected + rest.rejected;
         let evaluations = offered - rejected - rest.skipped;
         let remembered = first.remembered + rest.remembered;
@@ -1317,9 +1319,9 @@ impl SearchMethod for Evolution {
             && state.population.len() >= cap
             && state.population.iter().all(|c| c.score.robust)
         {
-            state.population[cap - 1].score.z
+            Threshold::of(&state.population[cap - 1].score)
         } else {
-            f64::INFINITY
+            Threshold::NONE
         };
         let before = state.leader().score;
         let offered = children.len() as u64;
@@ -1751,7 +1753,7 @@ mod tests {
             let population = score_lists(
                 &sp,
                 vec![start.lists().to_vec()],
-                f64::INFINITY,
+                Threshold::NONE,
                 None,
                 &mut ScoreMemo::default(),
             )
@@ -1827,20 +1829,66 @@ mod tests {
     }
 
     #[test]
+    fn a_full_population_lets_in_a_child_of_equal_makespan_that_frees_the_agents_earlier() {
+        // Alex's 30 s job sets the makespan; Bo's two jobs finish at 10 and
+        // 25 s in one order, at 15 and 25 s in the other.
+        let problem = two_people(
+            r#", {"agent": "a", "task": "u", "c": 30, "k": 0, "beta": 0, "sd": 0},
+               {"agent": "b", "task": "u", "c": 30, "k": 0, "beta": 0, "sd": 0},
+               {"agent": "a", "task": "v", "c": 15, "k": 0, "beta": 0, "sd": 0},
+               {"agent": "b", "task": "v", "c": 15, "k": 0, "beta": 0, "sd": 0}"#,
+            r#"{"id": "u1", "task": "u"}, {"id": "t1", "task": "t"}, {"id": "v1", "task": "v"}"#,
+            "",
+        );
+        // The expected-duration makespan: the screen's lower estimate of it
+        // is the makespan itself, so the two orders tie on `z` exactly.
+        let mut sp = unpinned(&problem);
+        sp.objective.makespan = MakespanMode::Mean;
+        let earlier = schedule_of(&problem, &[&["u1"], &["t1", "v1"]]);
+        let later = schedule_of(&problem, &[&["u1"], &["v1", "t1"]]);
+        let mut memo = ScoreMemo::default();
+        let scores = score_lists(
+            &sp,
+            vec![earlier.lists().to_vec(), later.lists().to_vec()],
+            Threshold::NONE,
+            None,
+            &mut memo,
+        );
+        let (a, b) = (scores.candidates[0].score, scores.candidates[1].score);
+        assert_eq!(a.z, b.z, "a plateau: the same makespan");
+        assert!(
+            a.rank(&b).is_lt(),
+            "the tie-break prefers the earlier finishes"
+        );
+        // The later order is the full population's worst member: the child
+        // that ranks before it is scored, the one that only ties is not.
+        let threshold = Threshold::of(&b);
+        let scored = score_lists(
+            &sp,
+            vec![earlier.lists().to_vec(), later.lists().to_vec()],
+            threshold,
+            None,
+            &mut ScoreMemo::default(),
+        );
+        assert_eq!(scored.candidates.len(), 1);
+        assert_eq!(scored.candidates[0].schedule, earlier);
+    }
+
+    #[test]
     fn a_remembered_score_is_the_one_the_bound_gives_again() {
         let problem = generated_problem(50, 3, 2);
         let sp = unpinned(&problem);
         let children = some_children(&problem, 7);
         let mut fresh = ScoreMemo::default();
-        let first = score_lists(&sp, children.clone(), f64::INFINITY, None, &mut fresh);
+        let first = score_lists(&sp, children.clone(), Threshold::NONE, None, &mut fresh);
         // Repeats within one call are all run through the bound.
         assert_eq!(first.remembered, 0);
         assert!(first.candidates.len() > 40);
         // A finite threshold: the median, so that about half are screened
         // out, the same ones whether remembered or not.
-        let mut zs: Vec<f64> = first.candidates.iter().map(|c| c.score.z).collect();
-        zs.sort_by(f64::total_cmp);
-        for threshold in [f64::INFINITY, zs[zs.len() / 2]] {
+        let mut scores: Vec<Score> = first.candidates.iter().map(|c| c.score).collect();
+        scores.sort_by(|a, b| a.rank(b));
+        for threshold in [Threshold::NONE, Threshold::of(&scores[scores.len() / 2])] {
             let mut none = ScoreMemo::default();
             let bounded = score_lists(&sp, children.clone(), threshold, None, &mut none);
             let again = score_lists(&sp, children.clone(), threshold, None, &mut fresh);
@@ -1857,7 +1905,7 @@ mod tests {
         let sp = unpinned(&problem);
         let children = some_children(&problem, 9);
         let mut unbounded = ScoreMemo::default();
-        let reference = score_lists(&sp, children.clone(), f64::INFINITY, None, &mut unbounded);
+        let reference = score_lists(&sp, children.clone(), Threshold::NONE, None, &mut unbounded);
         // Room for two schedules of 50 jobs: the memo forgets all but the
         // last one or two, and the scores are the same as without it.
         let mut small = ScoreMemo {
@@ -1870,7 +1918,7 @@ mod tests {
                 .filter(|c| small.entries.contains_key(*c))
                 .count();
             assert_eq!(held > 0, round == 1);
-            let scored = score_lists(&sp, children.clone(), f64::INFINITY, None, &mut small);
+            let scored = score_lists(&sp, children.clone(), Threshold::NONE, None, &mut small);
             assert!(small.entries.len() * 50 <= 100 && !small.entries.is_empty());
             // Only what the memo held when the call began is remembered.
             assert_eq!(scored.remembered, held as u64);

@@ -112,6 +112,56 @@ impl Score {
     }
 }
 
+/// What a schedule must beat to enter a full population of robust
+/// schedules: the objective and tie-break of its worst member. A schedule
+/// whose objective is known to be at least some lower estimate can be
+/// screened out before the bound is run when that estimate already loses
+/// ([`Threshold::excludes`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Threshold {
+    /// The worst member's `z`.
+    pub z: f64,
+    /// The worst member's tie-break.
+    pub tiebreak: f64,
+}
+
+impl Threshold {
+    /// No threshold: nothing is screened out.
+    pub const NONE: Threshold = Threshold {
+        z: f64::INFINITY,
+        tiebreak: f64::INFINITY,
+    };
+
+    /// The threshold that the robust `score` sets.
+    pub fn of(score: &Score) -> Threshold {
+        Threshold {
+            z: score.z,
+            tiebreak: score.tiebreak,
+        }
+    }
+
+    /// Whether some screen is set (a finite `z`).
+    pub fn is_set(&self) -> bool {
+        self.z.is_finite()
+    }
+
+    /// Whether a schedule whose `z` is at least `z_below`, and whose
+    /// tie-break is `tiebreak`, cannot rank before the worst member: its `z`
+    /// is larger, or it can at best equal that `z` and then loses or ties on
+    /// the tie-break. A robust schedule of equal `z` is ranked by the
+    /// tie-break alone ([`Score::rank`]; its shortfall and excess are 0), and
+    /// a non-robust one ranks after every robust one. The estimate equals
+    /// `z` itself where `z1` is the expected-duration makespan (the nominal
+    /// pass computes exactly that), and a population converged on one
+    /// makespan may then only move along its plateau, which the tie-break is
+    /// there for: screening out every child of equal `z` froze it until the
+    /// next restart. (The bound's quantile sits a little above the nominal
+    /// makespan even without spread, so there ties were never screened out.)
+    pub fn excludes(&self, z_below: f64, tiebreak: f64) -> bool {
+        z_below > self.z || (z_below == self.z && tiebreak >= self.tiebreak)
+    }
+}
+
 /// A shortfall in whole steps of [`SHORTFALL_TOLERANCE`] (0 for a robust schedule).
 fn shortfall_step(shortfall: f64) -> f64 {
     (shortfall / SHORTFALL_TOLERANCE).floor()
@@ -272,13 +322,14 @@ impl Scorer {
         plan: &Plan,
         objective: &Objective,
     ) -> Score {
-        self.score_below(problem, schedule, plan, objective, f64::INFINITY)
-            .expect("nothing is screened out without a finite threshold")
+        self.score_below(problem, schedule, plan, objective, Threshold::NONE)
+            .expect("nothing is screened out without a threshold")
     }
 
     /// Scores a schedule unless its cheap lower estimate of `z` (the nominal
     /// makespan, below the bound's quantile in practice, plus the exact
-    /// diversity term) is already no better than a finite `threshold`: then
+    /// diversity term) with its tie-break already loses to `threshold`
+    /// ([`Threshold::excludes`]): then
     /// `None`, without running the bound. The nominal pass also gives the
     /// tie-break, and its times stay available in [`Scorer::nominal_times`].
     pub fn score_below(
@@ -287,7 +338,7 @@ impl Scorer {
         schedule: &Schedule,
         plan: &Plan,
         objective: &Objective,
-        threshold: f64,
+        threshold: Threshold,
     ) -> Option<Score> {
         let (nominal, tiebreak) =
             plan.nominal_makespan_and_mean_finish(&mut self.start, &mut self.finish);
@@ -296,7 +347,7 @@ impl Scorer {
         } else {
             diversity_term(problem, schedule)
         };
-        if threshold.is_finite() && nominal + objective.lambda * z2 >= threshold {
+        if threshold.excludes(nominal + objective.lambda * z2, tiebreak) {
             return None;
         }
         let needs_bound =
@@ -380,6 +431,25 @@ mod tests {
                      {"id": "u1", "task": "u"}, {"id": "u2", "task": "u"}]}"#,
         )
         .unwrap()
+    }
+
+    #[test]
+    fn a_threshold_excludes_what_cannot_rank_before_its_worst_member() {
+        let worst = Threshold {
+            z: 100.0,
+            tiebreak: 50.0,
+        };
+        // A larger objective loses whatever its tie-break.
+        assert!(worst.excludes(100.5, 0.0));
+        // A smaller one may win whatever its tie-break.
+        assert!(!worst.excludes(99.5, 1e9));
+        // At equal objective the tie-break decides; a tie does not enter.
+        assert!(!worst.excludes(100.0, 49.9));
+        assert!(worst.excludes(100.0, 50.0));
+        assert!(worst.excludes(100.0, 50.1));
+        // No threshold excludes nothing finite.
+        assert!(!Threshold::NONE.is_set());
+        assert!(!Threshold::NONE.excludes(1e300, 1e300));
     }
 
     /// alex: t1, u1; bo: t2, u2; carol: nothing.
