@@ -168,6 +168,7 @@ pub struct State {
     /// The generation of the next repair.
     pub next_repair: usize,
     memo: ScoreMemo,
+    spare: Spare,
 }
 
 /// The scores this search has run through the bound, by the children's
@@ -715,10 +716,11 @@ fn child_lists(
     moves: &Moves<'_>,
     parent: &[Vec<JobId>],
     critical: &[JobId],
+    spare: &mut Spare,
     rng: &mut ChaCha8Rng,
 ) -> Option<Vec<Vec<JobId>>> {
     for _ in 0..4 {
-        let mut lists = copy_with_room(parent, 3);
+        let mut lists = spare.copy_with_room(parent, 3);
         let count = rng.random_range(1..=3usize);
         let mut changed = false;
         for _ in 0..count {
@@ -727,23 +729,57 @@ fn child_lists(
         if changed {
             return Some(lists);
         }
+        spare.give(lists);
     }
     None
 }
 
-/// A copy of `lists` in which each list has room for `room` more jobs: a
-/// child's moves insert into the copies, and a copy of exactly its length
-/// was reallocated at the first insertion (realloc was 3% of a search's
-/// instructions at 50 jobs x 3 agents).
-fn copy_with_room(lists: &[Vec<JobId>], room: usize) -> Vec<Vec<JobId>> {
-    lists
-        .iter()
-        .map(|list| {
-            let mut copy = Vec::with_capacity(list.len() + room);
+/// The lists of children that were screened out or refused, kept for the
+/// next children to be built in. Four in five children of a search end at
+/// the screen, and each had cost an allocation per agent and one for the
+/// vector of lists, all freed at once: the allocator was 7.7% of a noisy
+/// 40-job search's instructions (callgrind, one thread), and 5.0% with
+/// these buffers kept. Only buffers are kept, each cleared before it is
+/// filled, so no schedule depends on them.
+#[derive(Clone, Debug, Default)]
+struct Spare(Vec<Vec<Vec<JobId>>>);
+
+/// The most children's lists a [`Spare`] keeps: a generation's children
+/// (48 mutated, 48 critical moves by default) and some.
+const SPARE_LISTS: usize = 128;
+
+impl Spare {
+    /// A copy of `lists` in which each list has room for `room` more jobs,
+    /// in kept buffers when there are some: a child's moves insert into the
+    /// copies, and a copy of exactly its length was reallocated at the first
+    /// insertion (realloc was 3% of a search's instructions at 50 jobs x 3
+    /// agents).
+    fn copy_with_room(&mut self, lists: &[Vec<JobId>], room: usize) -> Vec<Vec<JobId>> {
+        let Some(mut copy) = self.0.pop() else {
+            return lists
+                .iter()
+                .map(|list| {
+                    let mut copy = Vec::with_capacity(list.len() + room);
+                    copy.extend_from_slice(list);
+                    copy
+                })
+                .collect();
+        };
+        copy.resize_with(lists.len(), Vec::new);
+        for (copy, list) in copy.iter_mut().zip(lists) {
+            copy.clear();
+            copy.reserve(list.len() + room);
             copy.extend_from_slice(list);
-            copy
-        })
-        .collect()
+        }
+        copy
+    }
+
+    /// Keeps `lists` for later copies, up to [`SPARE_LISTS`] of them.
+    fn give(&mut self, lists: Vec<Vec<JobId>>) {
+        if self.0.len() < SPARE_LISTS {
+            self.0.push(lists);
+        }
+    }
 }
 
 /// Every move of a critical job of `best` to any position its precedences
@@ -753,6 +789,7 @@ fn critical_neighbours(
     moves: &Moves<'_>,
     best: &Candidate,
     cap: usize,
+    spare: &mut Spare,
     rng: &mut ChaCha8Rng,
 ) -> Vec<Vec<Vec<JobId>>> {
     let lists = best.schedule.lists();
@@ -835,7 +872,7 @@ fn critical_neighbours(
             if run.skips && position >= run.at {
                 position += 1;
             }
-            let mut next = copy_with_room(lists, 1);
+            let mut next = spare.copy_with_room(lists, 1);
             next[run.from].remove(run.at);
             next[run.to].insert(position, run.job);
             next
@@ -887,6 +924,8 @@ struct Scored {
     skipped: u64,
     /// Of the candidates, the ones whose score `memo` remembered.
     remembered: u64,
+    /// The lists of the children screened out or refused, for [`Spare`].
+    spare: Vec<Vec<Vec<JobId>>>,
 }
 
 /// Validates and scores children in parallel. Children that
@@ -903,7 +942,7 @@ fn score_lists(
     deadline: Option<Instant>,
     memo: &mut ScoreMemo,
 ) -> Scored {
-    // `None`: not scored, the time being up; `Some(Err)`: not a valid schedule.
+    // `None`: not scored, the time being up.
     // Chunks of at least `MIN_CHUNK` children: most are screened out in
     // about a microsecond, and smaller tasks cost more in scheduling
     // between threads than they save.
@@ -929,7 +968,7 @@ fn score_lists(
     // them to its one worker and put this thread to sleep until it is done,
     // twice or more a generation (the yields and wake-ups were 3% of a
     // one-thread search). The order, and so the result, is the same.
-    let outcomes: Vec<Option<Result<Option<Child>, ()>>> = if rayon::current_num_threads() > 1 {
+    let outcomes: Vec<Option<Outcome>> = if rayon::current_num_threads() > 1 {
         children
             .into_par_iter()
             .with_min_len(MIN_CHUNK)
@@ -943,17 +982,21 @@ fn score_lists(
         rejected: 0,
         skipped: 0,
         remembered: 0,
+        spare: Vec::new(),
     };
     for outcome in outcomes {
         match outcome {
             None => scored.skipped += 1,
-            Some(Err(())) => scored.rejected += 1,
-            Some(Ok(None)) => {}
-            Some(Ok(Some(Child::Bounded(candidate)))) => {
+            Some(Outcome::Invalid(lists)) => {
+                scored.rejected += 1;
+                scored.spare.extend(lists);
+            }
+            Some(Outcome::Screened(lists)) => scored.spare.extend(lists),
+            Some(Outcome::Scored(Child::Bounded(candidate))) => {
                 memo.remember(&candidate);
                 scored.candidates.push(candidate);
             }
-            Some(Ok(Some(Child::Remembered(candidate)))) => {
+            Some(Outcome::Scored(Child::Remembered(candidate))) => {
                 scored.remembered += 1;
                 scored.candidates.push(candidate);
             }
@@ -970,21 +1013,32 @@ enum Child {
     Remembered(Candidate),
 }
 
-/// One child of [`score_lists`]: `Err` when its lists are not a valid
-/// schedule, `Ok(None)` when it is screened out against `threshold`.
+/// What became of one child of [`score_lists`].
+enum Outcome {
+    /// Scored.
+    Scored(Child),
+    /// Screened out against the threshold, with its lists when the screen
+    /// itself did it (after the bound's own screen they are in a dropped
+    /// schedule).
+    Screened(Option<Vec<Vec<JobId>>>),
+    /// Not a valid schedule, with its lists when the screen found it.
+    Invalid(Option<Vec<Vec<JobId>>>),
+}
+
+/// One child of [`score_lists`].
 fn score_child(
     problem: &SearchProblem<'_>,
     lists: Vec<Vec<JobId>>,
     threshold: Threshold,
     memo: &ScoreMemo,
     (scorer, screen, plan): &mut ChildWorkspace,
-) -> Result<Option<Child>, ()> {
+) -> Outcome {
     let objective = &problem.objective;
     // The screen first, on the lists alone: most children end here, and
     // building their schedule and plan would cost more than the screen
     // itself.
     let Some(nominal) = screen.nominal(problem.problem, &lists) else {
-        return Err(());
+        return Outcome::Invalid(Some(lists));
     };
     if threshold.is_set() {
         let z2 = if objective.lambda == 0.0 {
@@ -999,34 +1053,34 @@ fn score_child(
             MakespanMode::Mean => nominal.makespan,
         };
         if threshold.excludes(z1_below + objective.lambda * z2, nominal.mean_finish) {
-            return Ok(None);
+            return Outcome::Screened(Some(lists));
         }
     }
     let Ok(schedule) = Schedule::new(problem.problem, lists) else {
-        return Err(());
+        return Outcome::Invalid(None);
     };
     // The screen passed, so `score_below` would run the bound (its own
     // nominal test is the screen's with a lower estimate): a remembered
     // score is what it would return.
     if let Some((score, critical)) = memo.get(schedule.lists()) {
-        return Ok(Some(Child::Remembered(Candidate {
+        return Outcome::Scored(Child::Remembered(Candidate {
             schedule,
             score: *score,
             critical: critical.clone(),
-        })));
+        }));
     }
     plan.rebuild(problem.problem, &schedule);
     let Some(score) = scorer.score_below(problem.problem, &schedule, plan, objective, threshold)
     else {
-        return Ok(None);
+        return Outcome::Screened(None);
     };
     let (start, finish) = scorer.nominal_times();
     let critical = critical_chain(plan, start, finish);
-    Ok(Some(Child::Bounded(Candidate {
+    Outcome::Scored(Child::Bounded(Candidate {
         schedule,
         score,
         critical,
-    })))
+    }))
 }
 
 /// Keeps the first `cap` distinct schedules of a sorted population: copies
@@ -1211,11 +1265,12 @@ impl SearchMethod for Evolution {
         // fresh list schedule would not respect) randomised list schedules,
         // for variety.
         let mut lists = vec![start.lists().to_vec()];
+        let mut spare = Spare::default();
         for k in 1..self.population.max(1) {
             if k % 2 == 0 && problem.pinned.is_empty() {
                 let fresh = crate::search::greedy::randomized(problem.problem, &mut rng);
                 lists.push(fresh.lists().to_vec());
-            } else if let Some(c) = child_lists(&moves, start.lists(), &[], &mut rng) {
+            } else if let Some(c) = child_lists(&moves, start.lists(), &[], &mut spare, &mut rng) {
                 lists.push(c);
             }
         }
@@ -1247,6 +1302,7 @@ impl SearchMethod for Evolution {
             stalled: 0,
             remembered,
             memo,
+            spare,
         }
     }
 
@@ -1272,16 +1328,21 @@ impl SearchMethod for Evolution {
             for _ in 0..self.offspring {
                 let parent = tournament(&state.population, self.tournament, &mut rng);
                 let parent = &state.population[parent];
-                if let Some(c) =
-                    child_lists(&moves, parent.schedule.lists(), &parent.critical, &mut rng)
-                {
+                if let Some(c) = child_lists(
+                    &moves,
+                    parent.schedule.lists(),
+                    &parent.critical,
+                    &mut state.spare,
+                    &mut rng,
+                ) {
                     children.push(c);
                 }
             }
             children.extend(critical_neighbours(
                 &moves,
-                state.leader(),
+                &state.population[0],
                 self.offspring,
+                &mut state.spare,
                 &mut rng,
             ));
             if let Some(repair) = self.repair
@@ -1330,6 +1391,9 @@ impl SearchMethod for Evolution {
         state.evaluations += offered - scored.rejected - scored.skipped;
         state.bounded += scored.candidates.len() as u64 - scored.remembered;
         state.remembered += scored.remembered;
+        for lists in scored.spare {
+            state.spare.give(lists);
+        }
         // A restart whose copies all came too late (past the time limit) or
         // all contradicted the precedences leaves the population as it was.
         if restart && !scored.candidates.is_empty() {
@@ -1763,7 +1827,8 @@ mod tests {
             for cap in [1, 5, 48, 100_000] {
                 let mut a = ChaCha8Rng::seed_from_u64(cap as u64);
                 let mut b = a.clone();
-                let streamed = critical_neighbours(&moves, best, cap, &mut a);
+                let streamed =
+                    critical_neighbours(&moves, best, cap, &mut Spare::default(), &mut a);
                 let whole = critical_neighbours_built_whole(&moves, best, cap, &mut b);
                 assert_eq!(streamed, whole, "{jobs} jobs, cap {cap}");
                 assert!(!streamed.is_empty());
@@ -1807,7 +1872,13 @@ mod tests {
             let schedule = crate::search::greedy::randomized(problem, &mut rng);
             children.push(schedule.lists().to_vec());
             for _ in 0..3 {
-                if let Some(c) = child_lists(&moves, schedule.lists(), &[], &mut rng) {
+                if let Some(c) = child_lists(
+                    &moves,
+                    schedule.lists(),
+                    &[],
+                    &mut Spare::default(),
+                    &mut rng,
+                ) {
                     children.push(c);
                 }
             }
@@ -1826,6 +1897,33 @@ mod tests {
             assert_eq!(a.score, b.score);
             assert_eq!(a.critical, b.critical);
         }
+    }
+
+    #[test]
+    fn a_kept_buffer_copies_lists_of_any_shape_exactly() {
+        let j = |i: u32| JobId(i);
+        let mut spare = Spare::default();
+        // Kept buffers of other shapes: more agents and longer lists, fewer
+        // agents, and an empty one.
+        spare.give(vec![
+            vec![j(9); 7],
+            vec![j(8); 5],
+            vec![j(7)],
+            vec![j(6); 3],
+        ]);
+        spare.give(vec![vec![j(5)]]);
+        spare.give(Vec::new());
+        let lists = vec![vec![j(0), j(1)], vec![], vec![j(2), j(3), j(4)]];
+        for _ in 0..4 {
+            let copy = spare.copy_with_room(&lists, 3);
+            assert_eq!(copy, lists);
+            assert!(copy.iter().all(|list| list.capacity() >= list.len() + 3));
+        }
+        // Only a bounded number are kept.
+        for _ in 0..2 * SPARE_LISTS {
+            spare.give(lists.clone());
+        }
+        assert_eq!(spare.0.len(), SPARE_LISTS);
     }
 
     #[test]
@@ -1995,7 +2093,7 @@ mod tests {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let (mut produced, mut consistent) = (0, 0);
             for _ in 0..50 {
-                let Some(lists) = child_lists(&moves, parent.schedule.lists(), &parent.critical, &mut rng) else { continue };
+                let Some(lists) = child_lists(&moves, parent.schedule.lists(), &parent.critical, &mut Spare::default(), &mut rng) else { continue };
                 produced += 1;
                 let mut seen = vec![0u32; jobs];
                 for (a, list) in lists.iter().enumerate() {
@@ -2024,7 +2122,7 @@ mod tests {
         rng: &mut ChaCha8Rng,
     ) -> Option<Schedule> {
         (0..8).find_map(|_| {
-            child_lists(moves, parent.lists(), &[], rng)
+            child_lists(moves, parent.lists(), &[], &mut Spare::default(), rng)
                 .and_then(|l| Schedule::new(problem, l).ok())
         })
     }
