@@ -741,8 +741,14 @@ fn child_lists(
 /// 40-job search's instructions (callgrind, one thread), and 5.0% with
 /// these buffers kept. Only buffers are kept, each cleared before it is
 /// filled, so no schedule depends on them.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Default)]
 struct Spare(Vec<Vec<Vec<JobId>>>);
+
+impl std::fmt::Debug for Spare {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Spare({} children's lists)", self.0.len())
+    }
+}
 
 /// The most children's lists a [`Spare`] keeps: a generation's children
 /// (48 mutated, 48 critical moves by default) and some.
