@@ -761,16 +761,7 @@ impl Spare {
     /// insertion (realloc was 3% of a search's instructions at 50 jobs x 3
     /// agents).
     fn copy_with_room(&mut self, lists: &[Vec<JobId>], room: usize) -> Vec<Vec<JobId>> {
-        let Some(mut copy) = self.0.pop() else {
-            return lists
-                .iter()
-                .map(|list| {
-                    let mut copy = Vec::with_capacity(list.len() + room);
-                    copy.extend_from_slice(list);
-                    copy
-                })
-                .collect();
-        };
+        let mut copy = self.0.pop().unwrap_or_default();
         copy.resize_with(lists.len(), Vec::new);
         for (copy, list) in copy.iter_mut().zip(lists) {
             copy.clear();
